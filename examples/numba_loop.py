@@ -19,7 +19,15 @@ import numpy as np
 
 from lookup import open_table
 from lookup.format import POSE_FIELD_INDEX
-from lookup.kernels import FORCE_FIELDS, NFIELD, NFORCE, NRESULTANT, forces_point, geometry_point
+from lookup.kernels import (
+    FORCE_FIELDS,
+    NFIELD,
+    NFORCE,
+    NRESULTANT,
+    forces_point,
+    geometry_point,
+    slot_count,
+)
 from lookup.kinematics import creepages_point
 
 _R = POSE_FIELD_INDEX["r"]
@@ -56,7 +64,7 @@ def wheel_forces(args, y, psi, ydot, psidot, V, r0, mu, load, right, geo, valid,
 @numba.njit(cache=True)
 def simulate(args, y0, V, r0, mu, load, mass, inertia, k_y, k_psi, dt, nsteps, history):
     """Advance (y, psi) for ``nsteps`` of ``dt`` s; ``history`` (nsteps, 4): t, y, psi, Fy."""
-    nslot = args[4].shape[3]
+    nslot = slot_count(args)
     geo = np.empty((nslot, NFIELD))
     valid = np.empty(nslot, dtype=np.bool_)
     out = np.empty((nslot, NFORCE))

@@ -72,6 +72,7 @@ from lookup.kernels import (
     NRESULTANT,
     forces_point,
     geometry_point,
+    slot_count,
 )
 from lookup.kinematics import creepages_point
 
@@ -299,7 +300,7 @@ def _run(args, prm, ws_y, ws_roll, ws_droll, ws_dz, state0, dt, nsteps, record_e
     """Fixed-step RK4 over ``nsteps``; records HISTORY rows into ``hist`` every
     ``record_every`` steps (at the step's start). Returns (steps done, status, creep_outside
     steps, forces_point calls, rows recorded). Stops at the first nonzero status."""
-    work = _work(args[4].shape[3])
+    work = _work(slot_count(args))
     ns = state0.shape[0]
     s = state0.copy()
     tmp = np.empty(ns)
@@ -347,7 +348,7 @@ def _run(args, prm, ws_y, ws_roll, ws_droll, ws_dz, state0, dt, nsteps, record_e
 def _replay(args, prm, ws_y, ws_roll, ws_droll, ws_dz, states, repeat):
     """The right-hand side at each recorded state, ``repeat`` times (timing of the contact
     evaluation alone); returns the forces_point calls."""
-    work = _work(args[4].shape[3])
+    work = _work(slot_count(args))
     info = np.empty(6)
     Nw = np.full(2, prm[1])
     calls = 0

@@ -81,26 +81,28 @@ POSE_COORDS: dict[str, ArraySpec] = {
 
 #: Float fields of the pose table, shape (ty, roll, yaw, slot). The runtime packs them, in this
 #: order, into one array with the fields innermost; kernels address them by `POSE_FIELD_INDEX`.
+#: The first `FORCES_NFIELD` are those `lookup.kernels.forces_point` reads (it interpolates
+#: only these).
 POSE_FIELDS: dict[str, ArraySpec] = {
     "gap": ArraySpec(POSE_DIMS, "m", "undeformed separation above the pose's first touch"),
-    "y_wheel": ArraySpec(POSE_DIMS, "m", "contact point, wheel profile coordinate"),
-    "y_rail": ArraySpec(POSE_DIMS, "m", "contact point, rail profile coordinate"),
+    "gamma": ArraySpec(POSE_DIMS, "rad", "contact angle (tangent plane in the track y-z plane)"),
     "y_contact": ArraySpec(POSE_DIMS, "m", "contact point, lateral, pair/track frame"),
     "z_contact": ArraySpec(POSE_DIMS, "m", "contact point, vertical, pair/track frame"),
     "x_contact": ArraySpec(POSE_DIMS, "m", "longitudinal offset of the contact from the axle"),
-    "gamma": ArraySpec(POSE_DIMS, "rad", "contact angle (tangent plane in the track y-z plane)"),
+    "a1": ArraySpec(POSE_DIMS, "m/N^(1/3)", "Hertz semi-axis along x per unit load^(1/3)"),
+    "b1": ArraySpec(POSE_DIMS, "m/N^(1/3)", "Hertz semi-axis along y per unit load^(1/3)"),
+    "k_hertz": ArraySpec(POSE_DIMS, "N/m^1.5", "Hertz stiffness, N = k delta^1.5"),
+    "c11": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c11"),
+    "c22": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c22"),
+    "c23": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c23"),
+    "y_wheel": ArraySpec(POSE_DIMS, "m", "contact point, wheel profile coordinate"),
+    "y_rail": ArraySpec(POSE_DIMS, "m", "contact point, rail profile coordinate"),
     "r": ArraySpec(POSE_DIMS, "m", "rolling radius"),
     "A": ArraySpec(POSE_DIMS, "1/m", "longitudinal relative curvature A = cos(gamma)/(2 r)"),
     "B": ArraySpec(POSE_DIMS, "1/m", "transverse relative curvature B = (1/Rw + 1/Rr)/2"),
     "R_wheel": ArraySpec(POSE_DIMS, "m", "transverse radius of the wheel, positive convex"),
     "R_rail": ArraySpec(POSE_DIMS, "m", "transverse radius of the rail, positive convex"),
-    "a1": ArraySpec(POSE_DIMS, "m/N^(1/3)", "Hertz semi-axis along x per unit load^(1/3)"),
-    "b1": ArraySpec(POSE_DIMS, "m/N^(1/3)", "Hertz semi-axis along y per unit load^(1/3)"),
-    "k_hertz": ArraySpec(POSE_DIMS, "N/m^1.5", "Hertz stiffness, N = k delta^1.5"),
     "a_over_b": ArraySpec(POSE_DIMS, "1", "ellipse ratio a/b"),
-    "c11": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c11"),
-    "c22": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c22"),
-    "c23": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c23"),
 }
 #: Optional pose fields (stored by some builders, not used by the runtime: Mz comes from the
 #: creep table).
@@ -108,6 +110,7 @@ OPTIONAL_POSE_FIELDS: dict[str, ArraySpec] = {
     "c33": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c33"),
 }
 POSE_FIELD_NAMES: tuple[str, ...] = tuple(POSE_FIELDS)
+FORCES_NFIELD = 11
 POSE_FIELD_INDEX: dict[str, int] = {name: i for i, name in enumerate(POSE_FIELD_NAMES)}
 
 POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this pose", "uint8")

@@ -1,18 +1,20 @@
-"""Numba kernels of the runtime: plain functions on arrays and floats (``@njit(cache=True)``).
+"""Numba kernels of the runtime: plain functions on one packed array (``@njit(cache=True)``).
 
-They take the table as the plain tuple ``args = Table.kernel_args()``::
+They take the table as one C-contiguous float64 array, ``pk = Table.kernel_args()`` (built by
+`pack`): a header of `HEADER` words, then the pose axes, the pose fields, the valid flags, the
+per-cell slot masks, the creep axes and the creep forces. One array and not a tuple of arrays:
+numba increments and decrements the reference count of every array a kernel takes out of a
+tuple, which cost more than the interpolation itself (measured: 15 arrays, about 100 ns per
+query); and the same block serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
 
-    (ty, roll, yaw,            # pose axes, float64[:], strictly increasing (m, rad, rad)
-     pose_inv_h,               # float64[3]: 1/step of a uniform pose axis, 0 if non-uniform
-     pose_values,              # float64[nty, nroll, nyaw, nslot, NFIELD], fields innermost
-     pose_valid,               # uint8[nty, nroll, nyaw, nslot]
-     log_ab, s, t, sigma,      # creep axes: ln(a/b) and lookup.similarity.creep_coordinates
-     creep_inv_h,              # float64[4]
-     creep_F,                  # float64[nab, ns, nt, nsigma, 3]: (fx, fy, mz), folded domain
-     creep_scale,              # c of s = u/(|u|+c)
-     G)                        # shear modulus of the table's material, Pa
+    pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
+    pose values [ty, roll, yaw, slot, field]   fields `lookup.format.POSE_FIELD_NAMES`
+    pose valid  [ty, roll, yaw, slot]           1.0 where the slot holds a contact
+    cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
+    creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
+    creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain
 
-and assume clean input (the `lookup.table.Table` methods validate). They are callable from a
+They assume clean input (the `lookup.table.Table` methods validate). They are callable from a
 user's own ``@njit`` code (see examples/numba_loop.py). Field columns: `lookup.format`
 ``POSE_FIELD_INDEX``; force columns: `FORCE_FIELDS` below.
 
@@ -21,8 +23,8 @@ Interpolation rules (docs in `lookup.table`):
 * pose fields: trilinear in (ty, roll, yaw), per slot, over the *valid* corners only. A slot is
   valid at a query when the trilinear weight of its valid corners is >= 1/2 (or, where no slot
   reaches 1/2, when it has the largest weight); its values are then the trilinear combination
-  of the valid corners re-weighted to sum 1. Values of two
-  slots are never mixed, so two physical contacts are never blended. At nodes: exact.
+  of the valid corners re-weighted to sum 1. Values of two slots are never mixed, so two
+  physical contacts are never blended. At nodes: exact.
 * creep table: quadrilinear in (ln(a/b), s, t, sigma) with outputs innermost, after folding the
   query into the stored domain ux, uy >= 0 with the odd symmetry u -> -u (F -> -F) and the mirror
   (ux, uy, uphi) -> (ux, -uy, -uphi) (fx, fy, mz) -> (fx, -fy, -mz).
@@ -34,6 +36,10 @@ Right wheel (``right=True``): the mirror y -> -y of docs/CONVENTIONS.md. The tab
 right-handed frame (x forward, z the normal (+sin g, cos g) in track (y, z), lateral axis
 (cos g, -sin g)), so eta, phi, Fy and Mz change sign with respect to the mirrored left pair,
 and y_contact is returned in the track frame (negative).
+
+Batch kernels (`creep_kernel`, `forces_kernel`) are software-pipelined: they locate query
+k + `_AHEAD` and prefetch the table lines it will read while they evaluate query k, so random
+queries over a table larger than the caches overlap their memory reads.
 """
 
 import math
@@ -41,7 +47,8 @@ import math
 import numba
 import numpy as np
 
-from lookup.format import POSE_FIELD_INDEX
+from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
+from lookup.intrinsics import borrow, prefetch
 from lookup.similarity import creep_coordinates, flexibilities, reduced_creepages
 
 NFIELD = len(POSE_FIELD_INDEX)
@@ -56,6 +63,7 @@ _K = POSE_FIELD_INDEX["k_hertz"]
 _C11 = POSE_FIELD_INDEX["c11"]
 _C22 = POSE_FIELD_INDEX["c22"]
 _C23 = POSE_FIELD_INDEX["c23"]
+assert max(_GAP, _GAMMA, _YC, _ZC, _XC, _A1, _B1, _K, _C11, _C22, _C23) < FORCES_NFIELD
 
 #: Per-contact output columns of `forces_point` (SI; forces of the rail on the wheel, in the
 #: contact frame; ``penetration`` = common approach minus the slot's gap, m).
@@ -71,161 +79,408 @@ NRESULTANT = len(RESULTANT_FIELDS)
 
 _NEWTON_MAXITER = 100
 
+# -- the packed table ----------------------------------------------------------------------------
+#: Version of the packed layout (header word 0); `lookup.cabi` checks it.
+PACK_VERSION = 1
+#: Header words (float64 each; counts and offsets are exact integers).
+H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
+H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
+H_INVH = 12  # 7 words: 1/step of ty, roll, yaw, ln(a/b), s, t, sigma (0: not uniform)
+H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets
+H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets
+H_LENGTH = 30  # total length of the packed array
+HEADER = 32
+#: Most slots a cell mask holds (bits of a float64 mantissa).
+MAX_SLOTS = 52
+
+
+def _inv_step(axis: np.ndarray) -> float:
+    """1/step if the axis is uniform (to 1e-12 relative), else 0 (the kernels then bisect)."""
+    if axis.size < 2:
+        return 0.0
+    d = np.diff(axis)
+    if np.all(np.abs(d - d[0]) <= 1e-12 * abs(d[0])):
+        return float((axis.size - 1) / (axis[-1] - axis[0]))
+    return 0.0
+
+
+def cell_masks(valid: np.ndarray) -> np.ndarray:
+    """Per cell of the pose grid, the bit mask of the slots valid at one of its 8 corners.
+
+    ``valid`` (nty, nroll, nyaw, nslot) bool. Returns float64 (max(nty-1, 1), ...) holding the
+    integer mask (a length-one axis has one cell, its node).
+    """
+    v = np.asarray(valid, dtype=bool)
+    if v.shape[3] > MAX_SLOTS:
+        raise ValueError(f"{v.shape[3]} slots: the packed table holds at most {MAX_SLOTS}")
+    for ax in range(3):
+        if v.shape[ax] > 1:
+            lo = np.take(v, range(v.shape[ax] - 1), axis=ax)
+            hi = np.take(v, range(1, v.shape[ax]), axis=ax)
+            v = lo | hi
+    bits = (1 << np.arange(v.shape[3], dtype=np.int64))
+    return (v.astype(np.int64) * bits).sum(axis=3).astype(np.float64)
+
+
+def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
+         valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
+         sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float) -> np.ndarray:
+    """The packed table of the module docstring from its parts (SI; checked for shape only).
+
+    ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) bool,
+    ``F`` (nab, ns, nt, nsigma, 3); axes increasing; ``creep_scale`` c of s = m/(m + c);
+    ``G`` shear modulus (Pa).
+    """
+    axes = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
+            (ty, roll, yaw, log_ab, s, t, sigma)]
+    nty, nroll, nyaw = (a.size for a in axes[:3])
+    nab, ns, nt, nsig = (a.size for a in axes[3:])
+    values = np.asarray(values, dtype=np.float64)
+    nslot = values.shape[3]
+    if values.shape != (nty, nroll, nyaw, nslot, NFIELD):
+        raise ValueError(f"pose values {values.shape}, axes give {(nty, nroll, nyaw)} + "
+                         f"(nslot, {NFIELD})")
+    if np.shape(valid) != values.shape[:4]:
+        raise ValueError(f"pose valid {np.shape(valid)}, values {values.shape[:4]}")
+    if np.shape(F) != (nab, ns, nt, nsig, 3):
+        raise ValueError(f"creep F {np.shape(F)}, axes give {(nab, ns, nt, nsig, 3)}")
+    if ns < 2 or nt < 2 or nsig < 2:
+        raise ValueError("the creep axes s, t, sigma need two nodes at least")
+    parts = [*axes[:3], values, np.asarray(valid, dtype=bool).astype(np.float64),
+             cell_masks(valid), *axes[3:], np.asarray(F, dtype=np.float64)]
+    keys = [H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
+    head = np.zeros(HEADER)
+    head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
+                                                                    nyaw, nslot, NFIELD)
+    head[[H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G]] = (nab, ns, nt, nsig, creep_scale, G)
+    head[H_INVH:H_INVH + 7] = [_inv_step(a) for a in axes]
+    off = HEADER
+    for key, part in zip(keys, parts, strict=True):
+        head[key] = off
+        off += part.size
+    head[H_LENGTH] = off
+    out = np.concatenate([head] + [p.ravel() for p in parts])
+    out.setflags(write=False)
+    return out
+
+
+def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
+    """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``)."""
+    n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
+                                   ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
+                                   ("sigma", H_NSIGMA))}
+    p3 = (n["ty"], n["roll"], n["yaw"])
+    shapes = {
+        "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
+        "values": p3 + (n["slot"], NFIELD), "valid": p3 + (n["slot"],),
+        "cells": tuple(max(m - 1, 1) for m in p3),
+        "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
+        "F": (n["ab"], n["s"], n["t"], n["sigma"], 3),
+    }  # fmt: skip
+    heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, values=H_P, valid=H_V, cells=H_CELLS,
+                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F=H_F)
+    out = {}
+    for name, shape in shapes.items():
+        off = int(pk[heads[name]])
+        out[name] = pk[off:off + int(np.prod(shape))].reshape(shape)
+    return out
+
 
 @numba.njit(cache=True, inline="always")
-def locate(axis, inv_h, x):
-    """Cell of ``x`` on an increasing ``axis``: (i, t, outside) with x ~ axis[i] + t h_i.
+def slot_count(pk):
+    """Number of contact slots of a packed table (the length of the per-slot work arrays)."""
+    return int(pk[H_NSLOT])
+
+
+@numba.njit(cache=True, inline="always")
+def shear_modulus(pk):
+    """Shear modulus G (Pa) of the table's material (for `lookup.similarity.flexibilities`)."""
+    return pk[H_G]
+
+
+# -- interpolation -------------------------------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def locate(pk, off, n, inv_h, x):
+    """Cell of ``x`` on the increasing axis ``pk[off:off + n]``: (i, t, outside) with
+    x ~ axis[i] + t (axis[i+1] - axis[i]).
 
     ``x`` outside the axis is clamped (t in [0, 1]) and flagged; NaN gives t = NaN, flagged.
     ``inv_h`` > 0 declares the axis uniform with step 1/inv_h (direct index), else bisection.
     A length-one axis gives (0, 0, x != axis[0]).
     """
-    n = axis.shape[0]
     if x != x:
         return 0, math.nan, True
     if n == 1:
-        return 0, 0.0, x != axis[0]
+        return 0, 0.0, x != pk[off]
     outside = False
-    if x < axis[0]:
-        x = axis[0]
+    x0 = pk[off]
+    if x < x0:
+        x = x0
         outside = True
-    elif x > axis[n - 1]:
-        x = axis[n - 1]
+    elif x > pk[off + n - 1]:
+        x = pk[off + n - 1]
         outside = True
-    if inv_h > 0.0:
-        i = int((x - axis[0]) * inv_h)
-        if i > n - 2:
-            i = n - 2
-        if i > 0 and x < axis[i]:
-            i -= 1
-        elif i < n - 2 and x >= axis[i + 1]:
-            i += 1
+    if inv_h > 0.0:  # the cell may be off by one next to a node (rounding): t is then 1 or 0
+        i = min(int((x - x0) * inv_h), n - 2)  # to 1e-12, which keeps nodes exact
     else:
         lo = 0
         hi = n - 1
         while hi - lo > 1:
             mid = (lo + hi) >> 1
-            if axis[mid] <= x:
+            if pk[off + mid] <= x:
                 lo = mid
             else:
                 hi = mid
         i = lo
-    t = (x - axis[i]) / (axis[i + 1] - axis[i])
-    return i, t, outside
+    a = pk[off + i]
+    return i, (x - a) / (pk[off + i + 1] - a), outside
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_quarter(log_ab, ax1, ax2, ax3, creep_inv_h, F, lab, s1, s2, s3):
-    """Quadrilinear interpolation of the stored box; returns (fx, fy, mz, outside).
+def _creep_cell(pk, a_over_b, ux, uy, uphi):
+    """Cell of one creep query: (p, t0, t1, t2, t3, sign_x, sign_y, outside).
 
-    ``F`` (ab, s, t, sigma, 3) with the outputs innermost: each of the 8 corner groups of the
-    first three axes is one read of the two neighbouring sigma nodes' (fx, fy, mz).
+    Folds the query into the stored box (`lookup.similarity.creep_coordinates`) and locates it
+    on the four axes; ``p`` is the flat index of the cell's first corner in ``pk``. ``outside``
+    is True when ln(a/b) left the table (clamped: the whole query is then the edge's, spin
+    weighting included) or a/b is NaN.
     """
-    i0, t0, out0 = locate(log_ab, creep_inv_h[0], lab)
-    i1, t1, _ = locate(ax1, creep_inv_h[1], s1)
-    i2, t2, _ = locate(ax2, creep_inv_h[2], s2)
-    i3, t3, _ = locate(ax3, creep_inv_h[3], s3)
-    d0 = 1 if i0 + 1 < F.shape[0] else 0
-    d1 = 1 if i1 + 1 < F.shape[1] else 0
-    d2 = 1 if i2 + 1 < F.shape[2] else 0
-    d3 = 1 if i3 + 1 < F.shape[3] else 0
-    w0s = (1.0 - t0, t0)
-    w1s = (1.0 - t1, t1)
-    w2s = (1.0 - t2, t2)
-    u3 = 1.0 - t3
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
-    for c0 in range(2):
-        j0 = i0 + d0 * c0
-        for c1 in range(2):
-            j1 = i1 + d1 * c1
-            w01 = w0s[c0] * w1s[c1]
-            for c2 in range(2):
-                j2 = i2 + d2 * c2
-                w = w01 * w2s[c2]
-                lo = F[j0, j1, j2, i3]
-                hi = F[j0, j1, j2, i3 + d3]
-                wa = w * u3
-                wb = w * t3
-                fx += wa * lo[0] + wb * hi[0]
-                fy += wa * lo[1] + wb * hi[1]
-                mz += wa * lo[2] + wb * hi[2]
-    return fx, fy, mz, out0
+    nab = int(pk[H_NAB])
+    ns = int(pk[H_NS])
+    nt = int(pk[H_NT])
+    nsig = int(pk[H_NSIGMA])
+    oab = int(pk[H_LOG_AB])
+    lab = math.log(a_over_b)
+    outside = False
+    lo = pk[oab]
+    hi = pk[oab + nab - 1]
+    if lab < lo or lab > hi:
+        lab = min(max(lab, lo), hi)
+        a_over_b = math.exp(lab)
+        outside = True
+    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, a_over_b, pk[H_SCALE])
+    i0, t0, o = locate(pk, oab, nab, pk[H_INVH + 3], lab)
+    i1, t1, _ = locate(pk, int(pk[H_S]), ns, pk[H_INVH + 4], s)
+    i2, t2, _ = locate(pk, int(pk[H_T]), nt, pk[H_INVH + 5], t)
+    i3, t3, _ = locate(pk, int(pk[H_SIGMA]), nsig, pk[H_INVH + 6], sigma)
+    p = int(pk[H_F]) + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3
+    return p, t0, t1, t2, t3, sign_x, sign_y, outside or o
 
 
 @numba.njit(cache=True, inline="always")
-def creep_point(args, a_over_b, ux, uy, uphi):
+def _creep_strides(pk):
+    """Flat strides of the creep array along ln(a/b), s, t (0 along a one-node ln(a/b))."""
+    d2 = 3 * int(pk[H_NSIGMA])
+    d1 = d2 * int(pk[H_NT])
+    d0 = d1 * int(pk[H_NS]) if pk[H_NAB] > 1.0 else 0
+    return d0, d1, d2
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_corner(pk, p, w, t3, fx, fy, mz):
+    """Add the corner group at flat index ``p`` with weight ``w``: sigma nodes p and p + 3
+    weighted w (1 - t3) and w t3 (exactly w and 0 at t3 = 0, 0 and w at t3 = 1)."""
+    wb = w * t3
+    wa = w - wb
+    return (fx + wa * pk[p] + wb * pk[p + 3],
+            fy + wa * pk[p + 1] + wb * pk[p + 4],
+            mz + wa * pk[p + 2] + wb * pk[p + 5])
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
+    """Quadrilinear interpolation in the creep cell at flat index ``p``: (fx, fy, mz).
+
+    Outputs innermost, so each of the 8 corner groups of the first three axes is one read of
+    the two neighbouring sigma nodes; the corners are written out (a loop over a tuple of
+    weights compiles to a jump table).
+    """
+    u0 = 1.0 - t0
+    u1 = 1.0 - t1
+    u2 = 1.0 - t2
+    w00 = u0 * u1
+    w10 = t0 * u1
+    w01 = u0 * t1
+    w11 = t0 * t1
+    fx, fy, mz = _creep_corner(pk, p, w00 * u2, t3, 0.0, 0.0, 0.0)
+    fx, fy, mz = _creep_corner(pk, p + d0, w10 * u2, t3, fx, fy, mz)
+    fx, fy, mz = _creep_corner(pk, p + d1, w01 * u2, t3, fx, fy, mz)
+    fx, fy, mz = _creep_corner(pk, p + d0 + d1, w11 * u2, t3, fx, fy, mz)
+    q = p + d2
+    fx, fy, mz = _creep_corner(pk, q, w00 * t2, t3, fx, fy, mz)
+    fx, fy, mz = _creep_corner(pk, q + d0, w10 * t2, t3, fx, fy, mz)
+    fx, fy, mz = _creep_corner(pk, q + d1, w01 * t2, t3, fx, fy, mz)
+    fx, fy, mz = _creep_corner(pk, q + d0 + d1, w11 * t2, t3, fx, fy, mz)
+    return fx, fy, mz
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_prefetch(pk, d0, d1, d2, p):
+    """Prefetch the lines of the 8 corner groups of the creep cell at ``p`` (a group is 2 x 3
+    values: at most two lines, starting at p and ending at p + 5)."""
+    for q in (p, p + d2):
+        prefetch(pk, q)
+        prefetch(pk, q + 5)
+        prefetch(pk, q + d0)
+        prefetch(pk, q + d0 + 5)
+        prefetch(pk, q + d1)
+        prefetch(pk, q + d1 + 5)
+        prefetch(pk, q + d0 + d1)
+        prefetch(pk, q + d0 + d1 + 5)
+
+
+@numba.njit(cache=True, inline="always")
+def creep_point(pk, a_over_b, ux, uy, uphi):
     """Normalised FASTSIM forces (fx, fy, mz, outside) from the creep table, one query.
 
     ``a_over_b`` ellipse ratio (-), ``ux, uy, uphi`` reduced creepages (-, unbounded, see
     `lookup.similarity`). fx = Fx/(mu N), fy = Fy/(mu N), mz = Mz/(mu N sqrt(ab)); ``outside``
     is True when ln(a/b) left the table's range (clamped).
     """
-    log_ab, ax1, ax2, ax3 = args[6], args[7], args[8], args[9]
-    creep_inv_h, F, c = args[10], args[11], args[12]
-    lab = math.log(a_over_b)
-    outside = False
-    if lab < log_ab[0] or lab > log_ab[-1]:  # clamp: the whole query is the edge's
-        lab = min(max(lab, log_ab[0]), log_ab[-1])
-        a_over_b = math.exp(lab)
-        outside = True
-    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, a_over_b, c)
-    fx, fy, mz, o = _creep_quarter(log_ab, ax1, ax2, ax3, creep_inv_h, F, lab, s, t, sigma)
-    outside = outside or o  # o: a NaN a/b
+    pk = borrow(pk)
+    p, t0, t1, t2, t3, sign_x, sign_y, outside = _creep_cell(pk, a_over_b, ux, uy, uphi)
+    d0, d1, d2 = _creep_strides(pk)
+    fx, fy, mz = _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3)
     return sign_x * fx, sign_y * fy, sign_y * mz, outside
 
 
+#: Batch kernels locate this many queries ahead of the one they evaluate and prefetch their
+#: table lines (measured on the default table: 2 already hides most of the latency).
+_AHEAD = 8
+_RING = 16  # > _AHEAD, a power of two
+
+
 @numba.njit(cache=True)
-def creep_kernel(args, a_over_b, ux, uy, uphi, out, outside):
-    """Batch `creep_point`: 1-D inputs of length n, ``out`` (n, 3), ``outside`` bool (n,)."""
-    for k in range(ux.shape[0]):
-        fx, fy, mz, o = creep_point(args, a_over_b[k], ux[k], uy[k], uphi[k])
-        out[k, 0] = fx
-        out[k, 1] = fy
-        out[k, 2] = mz
-        outside[k] = o
+def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
+    """Batch `creep_point`: 1-D inputs of length n, ``out`` (n, 3), ``outside`` bool (n,).
+
+    Same arithmetic as `creep_point` (bit for bit), software-pipelined (module docstring).
+    """
+    pk = borrow(pk)
+    n = ux.shape[0]
+    d0, d1, d2 = _creep_strides(pk)
+    index = np.empty(_RING, dtype=np.int64)
+    frac = np.empty((_RING, 6))
+    flag = np.empty(_RING, dtype=np.bool_)
+    for k in range(n + _AHEAD):
+        if k < n:
+            r = k & (_RING - 1)
+            p, t0, t1, t2, t3, sx, sy, o = _creep_cell(pk, a_over_b[k], ux[k], uy[k], uphi[k])
+            _creep_prefetch(pk, d0, d1, d2, p)
+            index[r] = p
+            frac[r, 0] = t0
+            frac[r, 1] = t1
+            frac[r, 2] = t2
+            frac[r, 3] = t3
+            frac[r, 4] = sx
+            frac[r, 5] = sy
+            flag[r] = o
+        j = k - _AHEAD
+        if j >= 0:
+            r = j & (_RING - 1)
+            fx, fy, mz = _creep_interp(pk, d0, d1, d2, index[r], frac[r, 0], frac[r, 1],
+                                       frac[r, 2], frac[r, 3])
+            out[j, 0] = frac[r, 4] * fx
+            out[j, 1] = frac[r, 5] * fy
+            out[j, 2] = frac[r, 5] * mz
+            outside[j] = flag[r]
 
 
 @numba.njit(cache=True, inline="always")
-def _slot_sum(P, V, s, i0, i1, i2, t0, t1, t2, out):
-    """Trilinear sum of slot ``s`` over its valid corners into ``out[s]``; returns the weight."""
-    nf = P.shape[4]
-    n0, n1, n2 = P.shape[0], P.shape[1], P.shape[2]
-    k0, k1, k2 = min(i0 + 1, n0 - 1), min(i1 + 1, n1 - 1), min(i2 + 1, n2 - 1)
-    if (V[i0, i1, i2, s] | V[k0, i1, i2, s] | V[i0, k1, i2, s] | V[k0, k1, i2, s]
-            | V[i0, i1, k2, s] | V[k0, i1, k2, s] | V[i0, k1, k2, s] | V[k0, k1, k2, s]) == 0:
-        return 0.0  # the slot holds no contact in this cell (the common case): skip it
-    wv = 0.0
+def _pose_cell(pk, ty, roll, yaw, right):
+    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, mask) with ``mask`` the bits of the
+    slots valid at one of the cell's corners."""
+    if right:
+        ty, roll, yaw = -ty, -roll, -yaw
+    nty = int(pk[H_NTY])
+    nroll = int(pk[H_NROLL])
+    nyaw = int(pk[H_NYAW])
+    i0, t0, o0 = locate(pk, int(pk[H_TY]), nty, pk[H_INVH], ty)
+    i1, t1, o1 = locate(pk, int(pk[H_ROLL]), nroll, pk[H_INVH + 1], roll)
+    i2, t2, o2 = locate(pk, int(pk[H_YAW]), nyaw, pk[H_INVH + 2], yaw)
+    c = (i0 * max(nroll - 1, 1) + i1) * max(nyaw - 1, 1) + i2
+    mask = int(pk[int(pk[H_CELLS]) + c])
+    return i0, i1, i2, t0, t1, t2, o0 or o1 or o2, mask
+
+
+@numba.njit(cache=True, inline="always")
+def _pose_steps(pk, i0, i1, i2):
+    """Flat node index of corner (i0, i1, i2) and the steps to its +ty, +roll, +yaw neighbours
+    (0 along a length-one axis), in units of nodes (a node holds nslot slots)."""
+    nroll = int(pk[H_NROLL])
+    nyaw = int(pk[H_NYAW])
+    s2 = 1 if int(pk[H_NYAW]) > 1 else 0
+    s1 = nyaw if nroll > 1 else 0
+    s0 = nroll * nyaw if int(pk[H_NTY]) > 1 else 0
+    return (i0 * nroll + i1) * nyaw + i2, s0, s1, s2
+
+
+@numba.njit(cache=True, inline="always")
+def _slot_sum(pk, node, s0, s1, s2, t0, t1, t2, s, nf, out):
+    """Trilinear sum of the first ``nf`` fields of slot ``s`` over its valid corners into
+    ``out[s]``; returns the weight of those corners."""
+    nslot = int(pk[H_NSLOT])
+    oP = int(pk[H_P]) + s * NFIELD
+    oV = int(pk[H_V]) + s
     for f in range(nf):
         out[s, f] = 0.0
-    for c0 in range(2):
-        w0 = t0 if c0 else 1.0 - t0
-        j0 = min(i0 + c0, n0 - 1)
-        for c1 in range(2):
-            w1 = w0 * (t1 if c1 else 1.0 - t1)
-            j1 = min(i1 + c1, n1 - 1)
-            for c2 in range(2):
-                w = w1 * (t2 if c2 else 1.0 - t2)
-                j2 = min(i2 + c2, n2 - 1)
-                if V[j0, j1, j2, s] != 0 and w != 0.0:
-                    wv += w
-                    for f in range(nf):
-                        out[s, f] += w * P[j0, j1, j2, s, f]
+    wv = 0.0
+    for c in range(8):
+        b0 = c & 1
+        b1 = (c >> 1) & 1
+        b2 = c >> 2
+        w = (t0 if b0 else 1.0 - t0) * (t1 if b1 else 1.0 - t1) * (t2 if b2 else 1.0 - t2)
+        j = node + b0 * s0 + b1 * s1 + b2 * s2
+        if w != 0.0 and pk[oV + j * nslot] != 0.0:
+            wv += w
+            q = oP + j * nslot * NFIELD
+            for f in range(nf):
+                out[s, f] += w * pk[q + f]
     return wv
 
 
 @numba.njit(cache=True, inline="always")
-def _slot_finish(out, s, wv, right):
+def _slot_finish(out, s, wv, nf, right):
     inv = 1.0 / wv
-    for f in range(out.shape[1]):
+    for f in range(nf):
         out[s, f] *= inv
     if right:
         out[s, _YC] = -out[s, _YC]
 
 
 @numba.njit(cache=True, inline="always")
-def geometry_point(args, ty, roll, yaw, right, nan_outside, out, valid):
+def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
+    """`geometry_point` for the first ``nf`` fields."""
+    i0, i1, i2, t0, t1, t2, outside, mask = _pose_cell(pk, ty, roll, yaw, right)
+    node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
+    blank = outside and nan_outside
+    any_valid = False
+    best = -1
+    best_w = 0.0
+    for s in range(out.shape[0]):
+        wv = 0.0
+        if (mask >> s) & 1:  # else the slot holds no contact in this cell (the common case)
+            wv = _slot_sum(pk, node, s0, s1, s2, t0, t1, t2, s, nf, out)
+        if wv >= 0.5 and not blank:
+            valid[s] = True
+            any_valid = True
+            _slot_finish(out, s, wv, nf, right)
+        else:
+            valid[s] = False
+            if wv > best_w:
+                best_w = wv
+                best = s
+            for f in range(nf):
+                out[s, f] = math.nan
+    if not any_valid and best >= 0 and not blank:
+        wv = _slot_sum(pk, node, s0, s1, s2, t0, t1, t2, best, nf, out)
+        valid[best] = True
+        _slot_finish(out, best, wv, nf, right)
+    return outside
+
+
+@numba.njit(cache=True, inline="always")
+def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
     """Per-slot pose fields at one pose into ``out`` (nslot, NFIELD), ``valid`` (nslot).
 
     Pose in SI (m, rad, rad) of the left wheel, or of the right wheel when ``right`` (read at
@@ -234,43 +489,15 @@ def geometry_point(args, ty, roll, yaw, right, nan_outside, out, valid):
     although some corner holds a contact (a contact that changes slot inside the cell, at a
     jump), the slot with the largest weight is used: a pose never loses all its contacts.
     """
-    ty_ax, roll_ax, yaw_ax, inv_h, P, V = args[0], args[1], args[2], args[3], args[4], args[5]
-    if right:
-        ty, roll, yaw = -ty, -roll, -yaw
-    i0, t0, o0 = locate(ty_ax, inv_h[0], ty)
-    i1, t1, o1 = locate(roll_ax, inv_h[1], roll)
-    i2, t2, o2 = locate(yaw_ax, inv_h[2], yaw)
-    outside = o0 or o1 or o2
-    blank = outside and nan_outside
-    nslot = P.shape[3]
-    any_valid = False
-    best = -1
-    best_w = 0.0
-    for s in range(nslot):
-        wv = _slot_sum(P, V, s, i0, i1, i2, t0, t1, t2, out)
-        if wv >= 0.5 and not blank:
-            valid[s] = True
-            any_valid = True
-            _slot_finish(out, s, wv, right)
-        else:
-            valid[s] = False
-            if wv > best_w:
-                best_w = wv
-                best = s
-            for f in range(out.shape[1]):
-                out[s, f] = math.nan
-    if not any_valid and best >= 0 and not blank:
-        wv = _slot_sum(P, V, best, i0, i1, i2, t0, t1, t2, out)
-        valid[best] = True
-        _slot_finish(out, best, wv, right)
-    return outside
+    return _geometry(borrow(pk), ty, roll, yaw, right, nan_outside, NFIELD, out, valid)
 
 
 @numba.njit(cache=True)
-def geometry_kernel(args, ty, roll, yaw, right, nan_outside, out, valid, outside):
+def geometry_kernel(pk, ty, roll, yaw, right, nan_outside, out, valid, outside):
     """Batch `geometry_point`: poses (n,), ``out`` (n, nslot, NFIELD), ``valid`` (n, nslot)."""
+    pk = borrow(pk)
     for k in range(ty.shape[0]):
-        outside[k] = geometry_point(args, ty[k], roll[k], yaw[k], right, nan_outside, out[k],
+        outside[k] = geometry_point(pk, ty[k], roll[k], yaw[k], right, nan_outside, out[k],
                                     valid[k])
 
 
@@ -319,20 +546,11 @@ def share_load(gap, k, loaded, N):
 
 
 @numba.njit(cache=True, inline="always")
-def forces_point(args, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
-                 nan_outside, geo, valid, out, res, creep_outside):
-    """Contact forces of one wheel at one pose (see module docstring for frames).
-
-    ``xi, eta`` (-) and ``phi`` (1/m): creepages per slot (nslot,), in each contact's frame;
-    ``mu`` (nslot,) friction coefficients; ``load``: total normal load N (N) shared by the
-    multi-Hertzian rule, or the common approach delta (m) when ``load_is_approach``.
-    Work arrays: ``geo`` (nslot, NFIELD), ``valid`` (nslot) bool. Outputs: ``out`` (nslot,
-    NFORCE) columns `FORCE_FIELDS` (NaN for invalid slots, zeros for valid slots not in
-    contact), ``res`` (NRESULTANT,) `RESULTANT_FIELDS`, ``creep_outside`` (nslot) bool: True
-    where a loaded contact's a/b left the creep table (clamped). Returns ``outside`` (pose).
-    """
-    G = args[13]
-    outside = geometry_point(args, ty, roll, yaw, right, nan_outside, geo, valid)
+def _forces(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right, nan_outside,
+            geo, valid, out, res, creep_outside):
+    """`forces_point` (its docstring)."""
+    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, geo, valid)
+    G = pk[H_G]
     nslot = geo.shape[0]
     gap = geo[:, _GAP]
     kh = geo[:, _K]
@@ -352,21 +570,29 @@ def forces_point(args, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, 
     FY = 0.0
     FZ = 0.0
     NT = 0.0
+    any_valid = False
     for s in range(nslot):
         creep_outside[s] = False
         if not valid[s]:
             for j in range(NFORCE):
                 out[s, j] = math.nan
             continue
+        any_valid = True
         g = geo[s, _GAMMA]
         pen = delta - gap[s]
-        N = kh[s] * pen**1.5 if pen > 0.0 else 0.0
+        N = kh[s] * pen * math.sqrt(pen) if pen > 0.0 else 0.0
         out[s, 3] = N
         out[s, 7] = g
         out[s, 8] = pen
         out[s, 9] = geo[s, _XC]
         out[s, 10] = geo[s, _YC]
         out[s, 11] = geo[s, _ZC]
+        a = 0.0
+        b = 0.0
+        p0 = 0.0
+        Fx = 0.0
+        Fy = 0.0
+        Mz = 0.0
         if N > 0.0:
             c = N ** (1.0 / 3.0)
             a = geo[s, _A1] * c
@@ -376,23 +602,12 @@ def forces_point(args, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, 
                 L1, L2, L3 = flexibilities(a, b, G, geo[s, _C11], geo[s, _C22], geo[s, _C23])
                 ux, uy, uphi = reduced_creepages(a, b, p0, mu[s], L1, L2, L3, xi[s],
                                                  side * eta[s], side * phi[s])
-                fx, fy, mz, co = creep_point(args, a / b, ux, uy, uphi)
+                fx, fy, mz, co = creep_point(pk, a / b, ux, uy, uphi)
                 creep_outside[s] = co
                 muN = mu[s] * N
                 Fx = muN * fx
                 Fy = side * muN * fy
                 Mz = side * muN * math.sqrt(a * b) * mz
-            else:
-                Fx = 0.0
-                Fy = 0.0
-                Mz = 0.0
-        else:
-            a = 0.0
-            b = 0.0
-            p0 = 0.0
-            Fx = 0.0
-            Fy = 0.0
-            Mz = 0.0
         out[s, 0] = Fx
         out[s, 1] = Fy
         out[s, 2] = Mz
@@ -405,9 +620,6 @@ def forces_point(args, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, 
         FY += Fy * cg - side * N * sg
         FZ += side * Fy * sg + N * cg
         NT += N
-    any_valid = False
-    for s in range(nslot):
-        any_valid = any_valid or valid[s]
     if not any_valid:
         FX = FY = FZ = NT = math.nan
     res[0] = FX
@@ -418,15 +630,60 @@ def forces_point(args, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, 
     return outside
 
 
+@numba.njit(cache=True, inline="always")
+def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
+                 nan_outside, geo, valid, out, res, creep_outside):
+    """Contact forces of one wheel at one pose (see module docstring for frames).
+
+    ``xi, eta`` (-) and ``phi`` (1/m): creepages per slot (nslot,), in each contact's frame;
+    ``mu`` (nslot,) friction coefficients; ``load``: total normal load N (N) shared by the
+    multi-Hertzian rule, or the common approach delta (m) when ``load_is_approach``.
+    Work arrays: ``geo`` (nslot, NFIELD) (its first `lookup.format.FORCES_NFIELD` columns hold
+    the pose's fields on return, the others are not touched), ``valid`` (nslot) bool.
+    Outputs: ``out`` (nslot, NFORCE) columns `FORCE_FIELDS` (NaN for invalid slots, zeros for
+    valid slots not in contact), ``res`` (NRESULTANT,) `RESULTANT_FIELDS`, ``creep_outside``
+    (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
+    Returns ``outside`` (pose).
+    """
+    return _forces(borrow(pk), ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
+                   nan_outside, geo, valid, out, res, creep_outside)
+
+
+@numba.njit(cache=True, inline="always")
+def _pose_prefetch(pk, ty, roll, yaw, right):
+    """Prefetch the lines a pose's valid slots will read (fields used by `forces_point` and
+    valid flags at the 8 corners)."""
+    i0, i1, i2, t0, t1, t2, o, mask = _pose_cell(pk, ty, roll, yaw, right)
+    if mask == 0:
+        return
+    node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
+    nslot = int(pk[H_NSLOT])
+    oP = int(pk[H_P])
+    oV = int(pk[H_V])
+    for s in range(nslot):
+        if (mask >> s) & 1:
+            for c in range(8):
+                j = node + (c & 1) * s0 + ((c >> 1) & 1) * s1 + (c >> 2) * s2
+                prefetch(pk, oV + j * nslot + s)
+                q = oP + (j * nslot + s) * NFIELD
+                prefetch(pk, q)
+                prefetch(pk, q + FORCES_NFIELD - 1)
+
+
 @numba.njit(cache=True)
-def forces_kernel(args, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
+def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
                   nan_outside, out, res, valid, outside, creep_outside):
     """Batch `forces_point` over n poses: creepages and mu (n, nslot), load (n,);
     ``out`` (n, nslot, NFORCE), ``res`` (n, NRESULTANT), ``valid`` (n, nslot),
-    ``outside`` (n,) and ``creep_outside`` (n, nslot) bool."""
-    nslot = args[4].shape[3]
+    ``outside`` (n,) and ``creep_outside`` (n, nslot) bool. Pose lines of pose k + _AHEAD are
+    prefetched while pose k is evaluated."""
+    pk = borrow(pk)
+    nslot = int(pk[H_NSLOT])
     geo = np.empty((nslot, NFIELD))
-    for k in range(ty.shape[0]):
-        outside[k] = forces_point(args, ty[k], roll[k], yaw[k], xi[k], eta[k], phi[k], mu[k],
-                                  load[k], load_is_approach, right, nan_outside, geo, valid[k],
-                                  out[k], res[k], creep_outside[k])
+    n = ty.shape[0]
+    for k in range(n):
+        if k + _AHEAD < n:
+            _pose_prefetch(pk, ty[k + _AHEAD], roll[k + _AHEAD], yaw[k + _AHEAD], right)
+        outside[k] = _forces(pk, ty[k], roll[k], yaw[k], xi[k], eta[k], phi[k], mu[k], load[k],
+                             load_is_approach, right, nan_outside, geo, valid[k], out[k],
+                             res[k], creep_outside[k])

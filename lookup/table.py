@@ -88,16 +88,6 @@ def _read_hdf5(path: Path, names: list[str]) -> dict[str, np.ndarray]:
     return out
 
 
-def _inv_step(axis: np.ndarray) -> float:
-    """1/step if the axis is uniform (to 1e-12 relative), else 0 (kernels then bisect)."""
-    if axis.size < 2:
-        return 0.0
-    d = np.diff(axis)
-    if np.all(np.abs(d - d[0]) <= 1e-12 * abs(d[0])):
-        return (axis.size - 1) / (axis[-1] - axis[0])
-    return 0.0
-
-
 def _check_axis(name: str, axis: np.ndarray, where: str) -> np.ndarray:
     axis = np.ascontiguousarray(axis, dtype=np.float64)
     if axis.ndim != 1 or axis.size < 1 or not np.all(np.isfinite(axis)):
@@ -193,19 +183,20 @@ class Table:
         self.G = float(self.attrs["material"]["G"])
         if not self.G > 0:
             raise TableError(f"{where}: material G = {self.G!r} Pa must be positive")
-        self._args = (
-            self.ty, self.roll, self.yaw,
-            np.array([_inv_step(self.ty), _inv_step(self.roll), _inv_step(self.yaw)]),
-            values, valid,
-            self.log_ab, self.s, self.t, self.sigma,
-            np.array([_inv_step(a) for a in (self.log_ab, self.s, self.t, self.sigma)]),
-            F, self.creep_scale, self.G,
-        )  # fmt: skip
+        if self.nslot > kernels.MAX_SLOTS:
+            raise TableError(f"{where}: {self.nslot} slots, the runtime holds {kernels.MAX_SLOTS}")
+        self._pk = kernels.pack(self.ty, self.roll, self.yaw, values, valid != 0, self.log_ab,
+                                self.s, self.t, self.sigma, F, self.creep_scale, self.G)
+        parts = kernels.unpack(self._pk)  # read-only views, no second copy
+        self.pose_values: np.ndarray = parts["values"]  # (ty, roll, yaw, slot, field)
+        self.pose_valid: np.ndarray = parts["valid"] != 0  # (ty, roll, yaw, slot) bool
+        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3)
 
     # -- plain data for numba ------------------------------------------------------------------
-    def kernel_args(self) -> tuple:
-        """The table as the plain tuple the `lookup.kernels` functions take (read-only use)."""
-        return self._args
+    def kernel_args(self) -> np.ndarray:
+        """The table as the one packed float64 array the `lookup.kernels` functions take
+        (read-only; layout in `lookup.kernels`)."""
+        return self._pk
 
     # -- summary -------------------------------------------------------------------------------
     def info(self) -> str:
@@ -215,7 +206,7 @@ class Table:
         def rng(name: str, ax: np.ndarray, unit: str) -> str:
             return f"  {name:<7} {ax.size:>4} nodes  [{ax[0]:+.6g}, {ax[-1]:+.6g}] {unit}"
 
-        nvalid = int(np.count_nonzero(self._args[5]))
+        nvalid = int(np.count_nonzero(self.pose_valid))
         lines = [
             f"{self.path} ({self.storage}, {a['format']} v{a['format_version']}, "
             f"tablegen {a['tablegen_version']}, created {a['created']})",
@@ -266,7 +257,7 @@ class Table:
         out = np.empty((n, self.nslot, kernels.NFIELD))
         valid = np.empty((n, self.nslot), dtype=np.bool_)
         flags = np.empty(n, dtype=np.bool_)
-        kernels.geometry_kernel(self._args, t, r, y, right, policy == "nan", out, valid, flags)
+        kernels.geometry_kernel(self._pk, t, r, y, right, policy == "nan", out, valid, flags)
         result = {
             name: out[:, :, i].reshape(shape + (self.nslot,))
             for i, name in enumerate(fmt.POSE_FIELD_NAMES)
@@ -304,7 +295,7 @@ class Table:
                            (lab < self.log_ab[0]) | (lab > self.log_ab[-1]))
         out = np.empty((ab.size, 3))
         flags = np.empty(ab.size, dtype=np.bool_)
-        kernels.creep_kernel(self._args, ab, u1, u2, u3, out, flags)
+        kernels.creep_kernel(self._pk, ab, u1, u2, u3, out, flags)
         if policy == "nan":
             out[flags] = np.nan
         return CreepResult(*(out[:, i].reshape(shape) for i in range(3)), flags.reshape(shape))
@@ -357,7 +348,7 @@ class Table:
         valid = np.empty((n, self.nslot), dtype=np.bool_)
         flags = np.empty(n, dtype=np.bool_)
         cflags = np.empty((n, self.nslot), dtype=np.bool_)
-        kernels.forces_kernel(self._args, t, r, y, *per_contact, load, N is None, right,
+        kernels.forces_kernel(self._pk, t, r, y, *per_contact, load, N is None, right,
                               policy == "nan", out, res, valid, flags, cflags)
         if cflags.any():
             bad = cflags & valid

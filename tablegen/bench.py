@@ -49,6 +49,8 @@ from lookup.kernels import (
     creep_point,
     forces_kernel,
     forces_point,
+    shear_modulus,
+    slot_count,
 )
 from lookup.similarity import flexibilities, reduced_creepages
 
@@ -108,7 +110,7 @@ class _Clock:
 @numba.njit(cache=True)
 def _user_creep_loop(args, a, b, p0, mu, c11, c22, c23, xi, eta, phi):
     """What a user's dynamics code does per contact: flexibilities, reduced creepages, lookup."""
-    G = args[13]
+    G = shear_modulus(args)
     acc = 0.0
     for k in range(a.shape[0]):
         L1, L2, L3 = flexibilities(a[k], b[k], G, c11[k], c22[k], c23[k])
@@ -122,7 +124,7 @@ def _user_creep_loop(args, a, b, p0, mu, c11, c22, c23, xi, eta, phi):
 @numba.njit(cache=True)
 def _user_forces_loop(args, ty, roll, yaw, xi, eta, phi, mu, load):
     """A user's loop over wheels calling forces_point with its own work arrays."""
-    nslot = args[4].shape[3]
+    nslot = slot_count(args)
     geo = np.empty((nslot, NFIELD))
     valid = np.empty(nslot, dtype=np.bool_)
     out = np.empty((nslot, NFORCE))
@@ -167,7 +169,7 @@ def _pose_queries(table: Table, rng: np.random.Generator, n: int):
 
 def table_memory(table: Table) -> int:
     """Bytes of the arrays the loaded table keeps for the kernels."""
-    return int(sum(a.nbytes for a in table.kernel_args() if isinstance(a, np.ndarray)))
+    return int(table.kernel_args().nbytes)
 
 
 def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
@@ -210,7 +212,7 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
 
     m = min(n, 50_000)
     pts = _rgi_points(table, ab[:m], ux[:m], uy[:m], uphi[:m])
-    rgi = RegularGridInterpolator((table.log_ab, *args[7:10]), args[11],
+    rgi = RegularGridInterpolator((table.log_ab, table.s, table.t, table.sigma), table.F,
                                   method="linear")
     sec["rgi"] = clock.best("rgi", lambda: rgi(pts), repeat, m)
 
@@ -254,7 +256,7 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
                                    lambda: pose_task(model.wheel, model.rail, model.placement,
                                                      model.material, tyl, 0.0, 0.0,
                                                      model.max_contacts), 2, build_poses)
-    block = [np.linspace(ax[0], ax[-1], 4) for ax in args[7:10]]  # the table's creep axes
+    block = [np.linspace(ax[0], ax[-1], 4) for ax in (table.s, table.t, table.sigma)]
     npts = 4**3
     sec["build_creep_point"] = clock.best(
         "build_creep_point", lambda: creep_task(0.0, *block, table.creep_scale, model.nx,

@@ -222,8 +222,7 @@ def jump_cells(table: Table, max_load: float = LOAD_RANGE[1]) -> np.ndarray:
     another (a loaded contact appears or vanishes inside the cell). Candidates too high above
     the lowest one to ever touch are ignored: their appearance changes no force.
     """
-    args = table.kernel_args()
-    values, valid = args[4], args[5] != 0
+    values, valid = table.pose_values, table.pose_valid
     gap = np.where(valid, values[..., _field_index("gap")], np.inf)
     lowest = np.where(valid.any(axis=-1), np.argmin(gap, axis=-1), -1)
     k = np.take_along_axis(values[..., _field_index("k_hertz")],
@@ -321,7 +320,7 @@ def _creepages(s: np.ndarray, t: np.ndarray, sigma: np.ndarray, ab: np.ndarray, 
 def _node_creepages(table: Table, rng: np.random.Generator, ab: np.ndarray):
     """Random nodes of the creep table (s, t, sigma) at ellipse ratios ``ab``, as reduced
     creepages with random signs; also returns the node coordinates."""
-    axes = table.kernel_args()[7:10]
+    axes = (table.s, table.t, table.sigma)
     coords = [ax[rng.integers(0, ax.size, ab.size)] for ax in axes]
     return (*_creepages(*coords, ab, table.creep_scale, rng), coords)
 

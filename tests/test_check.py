@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from lookup import open_table
+from lookup import kernels, open_table
 from tablegen.check import (
     POSE_ERROR_FIELDS,
     CheckError,
@@ -37,11 +37,12 @@ def at_nodes(table):
 def _with_creep_offset(table, offset: float):
     """A copy of the open table whose creep array has ``offset`` added to fx everywhere."""
     t = copy.copy(table)
-    args = list(table.kernel_args())
-    F = args[11].copy()
+    F = table.F.copy()
     F[..., 0] += offset
-    args[11] = F
-    t._args = tuple(args)
+    t._pk = kernels.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_valid,
+                         table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
+                         table.G)
+    t.F = kernels.unpack(t._pk)["F"]
     return t
 
 

@@ -3,19 +3,20 @@
 import numpy as np
 
 from lookup.format import POSE_FIELD_INDEX
-from lookup.kernels import NFIELD, geometry_point
+from lookup.kernels import NFIELD, geometry_point, pack
 
 
 def _args(valid):
-    """Plain kernel tuple of a 2x2x1 pose grid with three slots (only the pose part is used)."""
+    """Packed table of a 2x2x1 pose grid with three slots (only the pose part is used)."""
     ty = np.array([0.0, 1e-3])
     roll = np.array([0.0, 1e-3])
     yaw = np.array([0.0])
     P = np.zeros((2, 2, 1, 3, NFIELD))
     for s in range(3):
         P[..., s, POSE_FIELD_INDEX["gamma"]] = 0.1 * (s + 1)  # slot s: gamma = 0.1 (s + 1)
-    inv_h = np.array([1e3, 1e3, 0.0])
-    return (ty, roll, yaw, inv_h, P, valid.astype(np.uint8))
+    s, t, sigma = np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([-1.0, 1.0])
+    F = np.zeros((1, 2, 2, 2, 3))  # a creep part, unused here
+    return pack(ty, roll, yaw, P, valid, np.array([0.0]), s, t, sigma, F, 3.0, 8e10)
 
 
 def _query(args, ty, roll):

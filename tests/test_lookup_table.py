@@ -354,8 +354,7 @@ def test_hdf5_and_zarr_hold_identical_data(zarr_table, tmp_path):
     h5 = open_table(write_synthetic(tmp_path / "synth.h5", "hdf5"))
     z = open_table(zarr_table)
     assert h5.storage == "hdf5" and z.storage == "zarr"
-    for a, b in zip(h5.kernel_args(), z.kernel_args(), strict=True):
-        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(h5.kernel_args(), z.kernel_args())
     assert h5.attrs["manifest"] == z.attrs["manifest"]
     assert h5.attrs["placement"] == z.attrs["placement"]
 
