@@ -1,0 +1,266 @@
+"""C ABI of the runtime: the single-query kernels as numba ``cfunc``s a C host calls by pointer.
+
+The packed table (`lookup.kernels`, ``Table.kernel_args()``) is one C-contiguous float64 block,
+so a host needs only a ``const double *`` to it and the three function addresses:
+
+    import lookup, lookup.cabi
+    table = lookup.open_table("tables/S1002_UIC60.zarr")
+    pk = table.kernel_args()             # keep `table` (or `pk`) alive while C holds the pointer
+    table_ptr = pk.ctypes.data           # const double *
+    fns = lookup.cabi.addresses()        # {"lookup_creep": address, "lookup_geometry": ...}
+
+The C declarations (typedefs of the three function pointers, the column indices and the error
+code) are `C_HEADER`, shipped as ``lookup/lookup.h`` (`HEADER_PATH`; ``python -m lookup.cabi``
+rewrites it). The functions wrap `creep_point`, `geometry_point` and `forces_point` of
+`lookup.kernels` and nothing else: units, frames, the right-wheel mirror, interpolation and the
+out-of-range rules are theirs (and docs/CONVENTIONS.md). They hold no state and allocate nothing
+(work arrays are the caller's), need no GIL and may run on several threads at once; the code
+lives as long as this module stays imported. Like the kernels they do not validate inputs:
+finite pose and creepages (reduced creepages may be +-inf), ``a_over_b > 0``, ``mu >= 0``,
+``load >= 0`` with a total load. Each first checks the packed layout (version word and field
+count) and returns `ERR_LAYOUT` without touching its outputs if it is not this module's.
+
+Cached by numba, keyed on the sources of lookup/ (`_source_key`: numba's own key would miss a
+changed kernel); a first import compiles for about half a minute. Compiled with numpy's error
+model (a division by zero gives inf/NaN as in C: a ``cfunc`` cannot raise, it would print the
+exception and return an undefined value); on valid input the results are those of the Python
+API bit for bit (tests/test_cabi.py).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba import types
+
+from lookup.format import FORCES_NFIELD, POSE_FIELD_NAMES
+from lookup.kernels import (
+    FORCE_FIELDS,
+    H_LENGTH,
+    H_NFIELD,
+    H_NSLOT,
+    H_VERSION,
+    HEADER,
+    NFIELD,
+    NFORCE,
+    NRESULTANT,
+    PACK_VERSION,
+    RESULTANT_FIELDS,
+    creep_point,
+    forces_point,
+    geometry_point,
+)
+
+__all__ = ["C_HEADER", "ERR_LAYOUT", "HEADER_PATH", "addresses", "lookup_creep",
+           "lookup_forces", "lookup_geometry", "write_header"]
+
+#: Return code of every function when ``pk`` is not a packed table of this layout (its version
+#: word differs from `lookup.kernels.PACK_VERSION` or its field count from ``NFIELD``).
+ERR_LAYOUT = -1
+#: The header file shipped with the package (same text as `C_HEADER`).
+HEADER_PATH = Path(__file__).with_name("lookup.h")
+
+_dp = types.CPointer(types.float64)
+_u8p = types.voidptr  # unsigned char *: viewed as numba booleans (one byte, 0 or 1)
+_OPTIONS = dict(cache=True, error_model="numpy")
+
+_SIG_CREEP = types.intc(_dp, types.float64, types.float64, types.float64, types.float64, _dp)
+_SIG_GEOMETRY = types.intc(_dp, types.float64, types.float64, types.float64, types.intc,
+                           types.intc, _dp, _u8p)
+_SIG_FORCES = types.intc(_dp, types.float64, types.float64, types.float64, _dp, _dp, _dp, _dp,
+                         types.float64, types.intc, types.intc, types.intc, _dp, _u8p, _dp, _dp,
+                         _u8p)
+
+
+@numba.njit(cache=True, inline="always")
+def _table(pk_ptr):
+    """(pk, ok): the packed table behind ``pk_ptr`` as an array of its own length, and whether
+    its layout is this module's (when not, ``pk`` is the header only)."""
+    head = numba.carray(pk_ptr, HEADER)
+    if head[H_VERSION] != PACK_VERSION or head[H_NFIELD] != NFIELD:
+        return head, False
+    return numba.carray(pk_ptr, int(head[H_LENGTH])), True
+
+
+def _source_key() -> str:
+    """SHA-1 of the runtime's sources (lookup/*.py). numba's cache notices a change of this
+    file only, not of the kernels the cfuncs inline; the key, a closure constant of each cfunc
+    and so part of numba's cache index key, makes a changed kernel recompile them."""
+    h = hashlib.sha1()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
+def _compile(key: str):
+    """Compile (or load from numba's cache, see `_source_key`) the three cfuncs."""
+
+    @numba.cfunc(_SIG_CREEP, **_OPTIONS)
+    def lookup_creep(pk_ptr, a_over_b, ux, uy, uphi, out_ptr):
+        """`lookup.kernels.creep_point`: ``out3`` = (fx, fy, mz); returns 1 if a/b was
+        clamped."""
+        key  # noqa: B018 (the cache key)
+        pk, ok = _table(pk_ptr)
+        if not ok:
+            return ERR_LAYOUT
+        fx, fy, mz, outside = creep_point(pk, a_over_b, ux, uy, uphi)
+        out = numba.carray(out_ptr, 3)
+        out[0] = fx
+        out[1] = fy
+        out[2] = mz
+        return 1 if outside else 0
+
+    @numba.cfunc(_SIG_GEOMETRY, **_OPTIONS)
+    def lookup_geometry(pk_ptr, ty, roll, yaw, right, nan_outside, out_ptr, valid_ptr):
+        """`lookup.kernels.geometry_point`: ``out`` (nslot, NFIELD), ``valid`` (nslot); returns
+        1 if the pose was clamped."""
+        key  # noqa: B018 (the cache key)
+        pk, ok = _table(pk_ptr)
+        if not ok:
+            return ERR_LAYOUT
+        nslot = int(pk[H_NSLOT])
+        out = numba.carray(out_ptr, (nslot, NFIELD))
+        valid = numba.carray(valid_ptr, nslot, dtype=np.bool_)
+        outside = geometry_point(pk, ty, roll, yaw, right != 0, nan_outside != 0, out, valid)
+        return 1 if outside else 0
+
+    @numba.cfunc(_SIG_FORCES, **_OPTIONS)
+    def lookup_forces(pk_ptr, ty, roll, yaw, xi_ptr, eta_ptr, phi_ptr, mu_ptr, load,
+                      load_is_approach, right, nan_outside, geo_ptr, valid_ptr, out_ptr, res_ptr,
+                      creep_outside_ptr):
+        """`lookup.kernels.forces_point`; returns 1 if the pose was clamped."""
+        key  # noqa: B018 (the cache key)
+        pk, ok = _table(pk_ptr)
+        if not ok:
+            return ERR_LAYOUT
+        nslot = int(pk[H_NSLOT])
+        outside = forces_point(
+            pk, ty, roll, yaw, numba.carray(xi_ptr, nslot), numba.carray(eta_ptr, nslot),
+            numba.carray(phi_ptr, nslot), numba.carray(mu_ptr, nslot), load,
+            load_is_approach != 0, right != 0, nan_outside != 0,
+            numba.carray(geo_ptr, (nslot, NFIELD)), numba.carray(valid_ptr, nslot, dtype=np.bool_),
+            numba.carray(out_ptr, (nslot, NFORCE)), numba.carray(res_ptr, NRESULTANT),
+            numba.carray(creep_outside_ptr, nslot, dtype=np.bool_))
+        return 1 if outside else 0
+
+    return lookup_creep, lookup_geometry, lookup_forces
+
+
+#: The cfuncs (numba ``CFunc``: ``.address``, ``.ctypes``); C types in `C_HEADER`.
+lookup_creep, lookup_geometry, lookup_forces = _compile(_source_key())
+_FUNCTIONS = {"lookup_creep": lookup_creep, "lookup_geometry": lookup_geometry,
+              "lookup_forces": lookup_forces}
+
+
+def addresses() -> dict[str, int]:
+    """Integer address of each C function (name -> address), for a host's function pointers
+    (types ``lookup_creep_fn``, ``lookup_geometry_fn``, ``lookup_forces_fn`` of `C_HEADER`)."""
+    return {name: f.address for name, f in _FUNCTIONS.items()}
+
+
+def _defines(prefix: str, names: tuple[str, ...]) -> list[str]:
+    """``#define LOOKUP_<prefix>_<NAME> <column>`` lines (names upper-cased, checked unique)."""
+    macros = [f"LOOKUP_{prefix}_{name.upper()}" for name in names]
+    if len(set(macros)) != len(macros):
+        raise ValueError(f"{prefix} column names collide once upper-cased: {names}")
+    return [f"#define {m} {i}" for i, m in enumerate(macros)]
+
+
+def _c_header() -> str:
+    return "\n".join([
+        "/* lookup.h: C ABI of the wheel-rail contact table runtime (numba cfuncs).",
+        " * Generated from lookup/cabi.py (C_HEADER; `python -m lookup.cabi` rewrites this",
+        " * file); tests/test_cabi.py checks that the two agree. Do not edit by hand.",
+        " *",
+        " * The functions are not linked: a host embedding Python takes their addresses from",
+        " * lookup.cabi.addresses() and the table from Table.kernel_args().ctypes.data (a",
+        " * read-only float64 block; keep the Python table and lookup.cabi alive while C uses",
+        " * them). SI throughout (m, rad, N, 1/m). Frames, signs and the right-wheel mirror:",
+        " * lookup/kernels.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL",
+        " * and do not validate input (finite pose and creepages, a_over_b > 0, mu >= 0, a total",
+        " * load >= 0). Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT (outputs",
+        " * untouched) when pk is not a packed table of this layout. Booleans are unsigned char",
+        " * 0/1; integer flags are 0 = false, nonzero = true. Arrays are C order.",
+        " */",
+        "#ifndef LOOKUP_H",
+        "#define LOOKUP_H",
+        "",
+        "/* packed table (lookup.kernels): header words, read with (long)pk[LOOKUP_H_...] */",
+        f"#define LOOKUP_PACK_VERSION {PACK_VERSION}",
+        f"#define LOOKUP_HEADER {HEADER}",
+        f"#define LOOKUP_H_VERSION {H_VERSION}",
+        f"#define LOOKUP_H_NSLOT {H_NSLOT}",
+        f"#define LOOKUP_H_NFIELD {H_NFIELD}",
+        f"#define LOOKUP_H_LENGTH {H_LENGTH}",
+        f"#define LOOKUP_ERR_LAYOUT ({ERR_LAYOUT})",
+        "",
+        "/* columns: NFIELD pose fields (lookup.format.POSE_FIELD_NAMES), NFORCE per-contact",
+        " * outputs (lookup.kernels.FORCE_FIELDS), NRESULTANT per-pose outputs",
+        " * (lookup.kernels.RESULTANT_FIELDS) */",
+        f"#define LOOKUP_NFIELD {NFIELD}",
+        f"#define LOOKUP_NFORCE {NFORCE}",
+        f"#define LOOKUP_NRESULTANT {NRESULTANT}",
+        f"#define LOOKUP_FORCES_NFIELD {FORCES_NFIELD}  /* pose fields lookup_forces reads */",
+        *_defines("FIELD", POSE_FIELD_NAMES),
+        *_defines("FORCE", FORCE_FIELDS),
+        *_defines("RES", RESULTANT_FIELDS),
+        "",
+        "/* number of contact slots of a packed table (the length of the per-slot arrays) */",
+        "static inline long lookup_slot_count(const double *pk) "
+        "{ return (long)pk[LOOKUP_H_NSLOT]; }",
+        "",
+        "/* Normalised FASTSIM forces from the creep table (lookup.kernels.creep_point).",
+        " * a_over_b ellipse ratio (-); ux, uy, uphi reduced creepages (-, unbounded,",
+        " * lookup/similarity.py). out3 = (fx, fy, mz): fx = Fx/(mu N), fy = Fy/(mu N),",
+        " * mz = Mz/(mu N sqrt(ab)). Returns 1 when ln(a/b) left the table's range (clamped). */",
+        "typedef int (*lookup_creep_fn)(const double *pk, double a_over_b, double ux, double uy,",
+        "                               double uphi, double *out3);",
+        "",
+        "/* Per-slot pose fields at one pose (lookup.kernels.geometry_point). ty (m), roll, yaw",
+        " * (rad): wheelset pose; right != 0: the right wheel (table read at -ty, -roll, -yaw,",
+        " * y_contact returned in the track frame). out [nslot][LOOKUP_NFIELD] (NaN in invalid",
+        " * slots), valid [nslot]. nan_outside != 0: a pose outside the table gives no valid slot.",
+        " * Returns 1 when the pose left the table (clamped). */",
+        "typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, double yaw,",
+        "                                  int right, int nan_outside, double *out,",
+        "                                  unsigned char *valid);",
+        "",
+        "/* Contact forces of one wheel at one pose (lookup.kernels.forces_point). xi, eta (-),",
+        " * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal",
+        " * load (N, multi-Hertzian sharing) or, with load_is_approach != 0, the common approach",
+        " * (m). geo [nslot][LOOKUP_NFIELD]: work (its first LOOKUP_FORCES_NFIELD columns return",
+        " * the pose's fields, the others are not touched). Outputs: valid [nslot];",
+        " * out [nslot][LOOKUP_NFORCE] (rail on wheel, contact frame; NaN in invalid slots, zeros",
+        " * in a valid slot not in contact); res [LOOKUP_NRESULTANT] (track-frame resultant,",
+        " * N_total, approach; NaN if no slot is valid); creep_outside [nslot]: a loaded contact's",
+        " * a/b clamped to the creep table (unlike Table.forces(outside='nan'), its Fx, Fy, Mz",
+        " * are not set to NaN). Returns 1 when the pose left the table (clamped). */",
+        "typedef int (*lookup_forces_fn)(const double *pk, double ty, double roll, double yaw,",
+        "                                const double *xi, const double *eta, const double *phi,",
+        "                                const double *mu, double load, int load_is_approach,",
+        "                                int right, int nan_outside, double *geo,",
+        "                                unsigned char *valid, double *out, double *res,",
+        "                                unsigned char *creep_outside);",
+        "",
+        "#endif /* LOOKUP_H */",
+        "",
+    ])
+
+
+#: The C declarations of the ABI (the text of ``lookup/lookup.h``).
+C_HEADER: str = _c_header()
+
+
+def write_header(path: str | Path = HEADER_PATH) -> Path:
+    """Write `C_HEADER` to ``path`` (default: the packaged ``lookup/lookup.h``); returns it."""
+    path = Path(path)
+    path.write_text(C_HEADER)
+    return path
+
+
+if __name__ == "__main__":
+    print(write_header(*sys.argv[1:2]))
