@@ -416,34 +416,53 @@ def _pose_steps(pk, i0, i1, i2):
 
 
 @numba.njit(cache=True, inline="always")
-def _slot_sum(pk, node, s0, s1, s2, t0, t1, t2, s, nf, out):
-    """Trilinear sum of the first ``nf`` fields of slot ``s`` over its valid corners into
-    ``out[s]``; returns the weight of those corners."""
+def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
+    """Trilinear weights of slot ``s`` at the 8 corners, zero where the slot holds no contact:
+    (weights, node indices, first valid node or -1, total weight of the valid corners)."""
     nslot = int(pk[H_NSLOT])
-    oP = int(pk[H_P]) + s * NFIELD
     oV = int(pk[H_V]) + s
-    for f in range(nf):
-        out[s, f] = 0.0
-    wv = 0.0
-    for c in range(8):
-        b0 = c & 1
-        b1 = (c >> 1) & 1
-        b2 = c >> 2
-        w = (t0 if b0 else 1.0 - t0) * (t1 if b1 else 1.0 - t1) * (t2 if b2 else 1.0 - t2)
-        j = node + b0 * s0 + b1 * s1 + b2 * s2
-        if w != 0.0 and pk[oV + j * nslot] != 0.0:
-            wv += w
-            q = oP + j * nslot * NFIELD
-            for f in range(nf):
-                out[s, f] += w * pk[q + f]
-    return wv
+    u0 = 1.0 - t0
+    u1 = 1.0 - t1
+    u2 = 1.0 - t2
+    j = (node, node + s0, node + s1, node + s0 + s1,
+         node + s2, node + s0 + s2, node + s1 + s2, node + s0 + s1 + s2)
+    v = (pk[oV + j[0] * nslot] != 0.0, pk[oV + j[1] * nslot] != 0.0,
+         pk[oV + j[2] * nslot] != 0.0, pk[oV + j[3] * nslot] != 0.0,
+         pk[oV + j[4] * nslot] != 0.0, pk[oV + j[5] * nslot] != 0.0,
+         pk[oV + j[6] * nslot] != 0.0, pk[oV + j[7] * nslot] != 0.0)
+    w = (u0 * u1 * u2 if v[0] else 0.0, t0 * u1 * u2 if v[1] else 0.0,
+         u0 * t1 * u2 if v[2] else 0.0, t0 * t1 * u2 if v[3] else 0.0,
+         u0 * u1 * t2 if v[4] else 0.0, t0 * u1 * t2 if v[5] else 0.0,
+         u0 * t1 * t2 if v[6] else 0.0, t0 * t1 * t2 if v[7] else 0.0)
+    ref = -1  # a node that holds the slot, read in place of the others (with weight 0)
+    if v[0] or v[1] or v[2] or v[3]:
+        ref = j[0] if v[0] else (j[1] if v[1] else (j[2] if v[2] else j[3]))
+    elif v[4] or v[5] or v[6] or v[7]:
+        ref = j[4] if v[4] else (j[5] if v[5] else (j[6] if v[6] else j[7]))
+    wv = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
+    return w, j, v, ref, wv
 
 
 @numba.njit(cache=True, inline="always")
-def _slot_finish(out, s, wv, nf, right):
+def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
+    """The first ``nf`` fields of slot ``s``: sum of w P over the corners / wv into out[s]
+    (corners without the slot read node ``ref`` with weight 0: no NaN enters)."""
+    step = int(pk[H_NSLOT]) * NFIELD
+    o = int(pk[H_P]) + s * NFIELD
+    q0 = o + (j[0] if v[0] else ref) * step
+    q1 = o + (j[1] if v[1] else ref) * step
+    q2 = o + (j[2] if v[2] else ref) * step
+    q3 = o + (j[3] if v[3] else ref) * step
+    q4 = o + (j[4] if v[4] else ref) * step
+    q5 = o + (j[5] if v[5] else ref) * step
+    q6 = o + (j[6] if v[6] else ref) * step
+    q7 = o + (j[7] if v[7] else ref) * step
     inv = 1.0 / wv
     for f in range(nf):
-        out[s, f] *= inv
+        out[s, f] = (((w[0] * pk[q0 + f] + w[1] * pk[q1 + f])
+                      + (w[2] * pk[q2 + f] + w[3] * pk[q3 + f]))
+                     + ((w[4] * pk[q4 + f] + w[5] * pk[q5 + f])
+                        + (w[6] * pk[q6 + f] + w[7] * pk[q7 + f]))) * inv
     if right:
         out[s, _YC] = -out[s, _YC]
 
@@ -458,24 +477,23 @@ def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
     best = -1
     best_w = 0.0
     for s in range(out.shape[0]):
-        wv = 0.0
-        if (mask >> s) & 1:  # else the slot holds no contact in this cell (the common case)
-            wv = _slot_sum(pk, node, s0, s1, s2, t0, t1, t2, s, nf, out)
-        if wv >= 0.5 and not blank:
-            valid[s] = True
-            any_valid = True
-            _slot_finish(out, s, wv, nf, right)
-        else:
-            valid[s] = False
+        valid[s] = False
+        if (mask >> s) & 1 and not blank:  # else no contact of the slot in this cell
+            w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s)
+            if wv >= 0.5:
+                valid[s] = True
+                any_valid = True
+                _slot_values(pk, s, w, j, v, ref, wv, nf, right, out)
+                continue
             if wv > best_w:
                 best_w = wv
                 best = s
-            for f in range(nf):
-                out[s, f] = math.nan
-    if not any_valid and best >= 0 and not blank:
-        wv = _slot_sum(pk, node, s0, s1, s2, t0, t1, t2, best, nf, out)
+        for f in range(nf):
+            out[s, f] = math.nan
+    if not any_valid and best >= 0:
+        w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, best)
         valid[best] = True
-        _slot_finish(out, best, wv, nf, right)
+        _slot_values(pk, best, w, j, v, ref, wv, nf, right, out)
     return outside
 
 
@@ -512,13 +530,18 @@ def share_load(gap, k, loaded, N):
     """
     lo = math.inf
     kmin = 0.0
+    ncand = 0
     for s in range(gap.shape[0]):
-        if loaded[s] and gap[s] < lo:
-            lo = gap[s]
-            kmin = k[s]
+        if loaded[s]:
+            ncand += 1
+            if gap[s] < lo:
+                lo = gap[s]
+                kmin = k[s]
     if lo == math.inf:
         return math.nan
     hi = lo + (N / kmin) ** (2.0 / 3.0)
+    if ncand == 1:  # one contact: the closed form
+        return hi
     d = hi
     for _ in range(_NEWTON_MAXITER):
         f = -N
@@ -594,7 +617,7 @@ def _forces(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right, 
         Fy = 0.0
         Mz = 0.0
         if N > 0.0:
-            c = N ** (1.0 / 3.0)
+            c = np.cbrt(N)
             a = geo[s, _A1] * c
             b = geo[s, _B1] * c
             p0 = 1.5 * N / (math.pi * a * b)
