@@ -1,4 +1,4 @@
-"""Resumable, chunked table writer (zarr v3 default, HDF5 with the same layout).
+"""Chunked table writer (zarr v3 default, HDF5 with the same layout), reopenable to finish.
 
 The layout, names and checks live in `lookup.format` (docs/FORMAT.md); this module only stores.
 
@@ -6,14 +6,15 @@ Life cycle of a table::
 
     w = TableWriter.create(path, fmt="zarr", attrs={...})   # root attrs, complete=False
     w.require_array("pose/gap", shape, "float64", chunks, dims, units, long_name)
-    w.write("pose/gap", (slice(0, 8), ...), values); w.mark_done("pose-chunk-0")
+    w.write("pose/gap", (slice(0, 8), ...), values)
     ...                                                # killed here? -> TableWriter.resume(path)
     w.finalize()   # manifest (shape, dtype, sha256 of every array), then complete=True, last
 
-Progress (`mark_done`) is an append-only, fsync'ed sidecar file ``<path>.progress`` (one key
-per line; a torn last line is ignored), so it survives ``kill -9``. HDF5 data are flushed
-before a key is recorded. Until `finalize` has written ``complete = True`` the table is refused
-by `lookup.open_table`.
+Until `finalize` has written ``complete = True`` the table is refused by `lookup.open_table`.
+The writer keeps no record of which parts were written: `resume` only reopens an incomplete
+table, and the caller rewrites whatever it needs (after a kill, unflushed HDF5 data, even whole
+arrays, may be missing). The builder (`tablegen.build`) keeps its finished tasks in
+``<table>.work/`` and writes every array on assembly.
 """
 
 from __future__ import annotations
@@ -182,7 +183,6 @@ class TableWriter:
         self.path = path
         self.fmt = fmt
         self._backend = backend
-        self._progress_path = Path(f"{path}.progress")
 
     # -- opening -------------------------------------------------------------------------------
     @classmethod
@@ -220,7 +220,6 @@ class TableWriter:
                 shutil.rmtree(path)
             else:
                 path.unlink()
-        Path(f"{path}.progress").unlink(missing_ok=True)
         path.parent.mkdir(parents=True, exist_ok=True)
         writer = cls(path, fmt, _backend(fmt, path, "w" if fmt == "zarr" else "w-"))
         base = {
@@ -315,26 +314,6 @@ class TableWriter:
             raise KeyError(f"{self.path}: no array {name!r}; call require_array first")
         arr[selection] = values
 
-    # -- progress ------------------------------------------------------------------------------
-    def mark_done(self, key: str) -> None:
-        """Record ``key`` (e.g. a chunk id) as finished, durably; data are flushed first."""
-        if not key or "\n" in key or "\r" in key:
-            raise ValueError(f"progress key {key!r} must be a non-empty single line")
-        self._backend.flush()
-        with open(self._progress_path, "a", encoding="utf-8") as fh:
-            fh.write(key + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-
-    def done(self) -> set[str]:
-        """Keys recorded by `mark_done`, including those of earlier, interrupted sessions."""
-        try:
-            text = self._progress_path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            return set()
-        lines = text.split("\n")
-        return {line for line in lines[:-1] if line}  # the last piece is "" or a torn write
-
     # -- completion ----------------------------------------------------------------------------
     def finalize(self) -> None:
         """Write the manifest and units of every stored array, then ``complete = True`` last.
@@ -356,7 +335,6 @@ class TableWriter:
         self._backend.flush()
         self._backend.set_attrs({"complete": True})
         self.close()
-        self._progress_path.unlink(missing_ok=True)
 
     def close(self) -> None:
         """Release the file handles (the table stays as it is: complete or resumable)."""

@@ -18,8 +18,9 @@ from tests.test_lookup_table import root_attrs, write_synthetic
 
 DATA = np.arange(6 * 4 * 3, dtype=np.float64).reshape(6, 4, 3) * 0.5
 
-# A child process writes half of an array chunk by chunk, records progress and is killed
-# (SIGKILL, no cleanup) in the middle; the test then resumes and completes the table.
+# A child process writes two of the three chunks of an array and part of the third, then is
+# killed (SIGKILL, no cleanup, nothing flushed). The writer keeps no progress record: the parent
+# resumes and rewrites every chunk, as the builder does when it assembles its finished tasks.
 CHILD = textwrap.dedent(
     """
     import os, signal, sys
@@ -32,8 +33,7 @@ CHILD = textwrap.dedent(
     w.require_array("pose/x", data.shape, "f8", (2, 4, 3), ("ty", "roll", "yaw"), "m", "x")
     for i in range(2):
         w.write("pose/x", (slice(2 * i, 2 * i + 2),), data[2 * i : 2 * i + 2])
-        w.mark_done(f"chunk-{i}")
-    w.write("pose/x", (slice(4, 5),), -1.0)  # half-done work, not recorded
+    w.write("pose/x", (slice(4, 5),), -1.0)  # half of the last chunk, and wrong
     os.kill(os.getpid(), signal.SIGKILL)
     """
 )
@@ -42,10 +42,21 @@ CHILD = textwrap.dedent(
 def _finish(w):
     w.require_array("pose/x", DATA.shape, "f8", (2, 4, 3), ("ty", "roll", "yaw"), "m", "x")
     for i in range(3):
-        if f"chunk-{i}" not in w.done():
-            w.write("pose/x", (slice(2 * i, 2 * i + 2),), DATA[2 * i : 2 * i + 2])
-            w.mark_done(f"chunk-{i}")
+        w.write("pose/x", (slice(2 * i, 2 * i + 2),), DATA[2 * i : 2 * i + 2])
     w.finalize()
+
+
+def _stored(path, kind):
+    """pose/x as it is on disk, or None when the array is not there."""
+    if kind == "zarr":
+        import zarr
+
+        root = zarr.open_group(str(path), mode="r", use_consolidated=False)
+        return root["pose/x"][...] if "pose/x" in root else None
+    import h5py
+
+    with h5py.File(path, "r") as fh:
+        return fh["pose/x"][...] if "pose/x" in fh else None
 
 
 @pytest.mark.parametrize("kind,suffix", [("zarr", ".zarr"), ("hdf5", ".h5")])
@@ -57,27 +68,23 @@ def test_killed_writer_resumes_to_the_uninterrupted_table(tmp_path, kind, suffix
     assert not fmt.is_complete(path)
     with pytest.raises(TableError, match="incomplete"):
         open_table(path)
-    w = TableWriter.resume(path)
-    assert w.done() == {"chunk-0", "chunk-1"}
-    _finish(w)
+    killed = _stored(path, kind)
+    if kind == "zarr":  # zarr stores each chunk when it is assigned: the first two survive
+        np.testing.assert_array_equal(killed[:4], DATA[:4])
+        assert np.all(killed[4] == -1.0) and np.all(np.isnan(killed[5]))
+    else:  # HDF5 data not flushed before the kill may be lost, the whole array included
+        assert killed is None or not np.array_equal(killed, DATA)
+    _finish(TableWriter.resume(path))
     ref = tmp_path / f"ref{suffix}"
     _finish(TableWriter.create(ref, fmt=kind, attrs=root_attrs()))
     got, want = fmt.read_root_attrs(path), fmt.read_root_attrs(ref)
     assert got["complete"] is True
     assert got["manifest"]["pose/x"] == want["manifest"]["pose/x"]
     assert got["manifest"]["pose/x"]["sha256"] == fmt.array_sha256(DATA)
+    np.testing.assert_array_equal(_stored(path, kind), DATA)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, ref.name])
     with pytest.raises(TableError, match="complete; nothing to resume"):
         TableWriter.resume(path)
-
-
-def test_progress_ignores_a_torn_last_line(tmp_path):
-    w = TableWriter.create(tmp_path / "p.zarr", attrs=root_attrs())
-    w.mark_done("a")
-    with open(f"{tmp_path / 'p.zarr'}.progress", "a") as fh:
-        fh.write("b-torn")
-    assert w.done() == {"a"}
-    with pytest.raises(ValueError, match="single line"):
-        w.mark_done("x\ny")
 
 
 def test_manifest_and_units_cover_every_array(tmp_path):
