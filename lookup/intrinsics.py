@@ -13,10 +13,9 @@ large table overlap instead of stalling one after the other. A prefetch never fa
 """
 
 import numba
-import numpy as np
 from llvmlite import ir
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 __all__ = ["borrow", "prefetch"]
 
@@ -59,8 +58,19 @@ def _address_as_pointer(typingctx, address):
     return numba.types.voidptr(address), codegen
 
 
-@numba.njit(cache=True, inline="always")
-def borrow(pk):
-    """``pk`` (1-D float64, C-contiguous) as an array without reference counting (read only:
-    valid while the caller holds ``pk``)."""
-    return numba.carray(_address_as_pointer(pk.ctypes.data), pk.shape[0], dtype=np.float64)
+def borrow(a):
+    """``a`` as an array without reference counting, for C-contiguous arrays (other layouts
+    are returned as they are). Read and write through it only while the caller holds ``a``."""
+    return a
+
+
+@overload(borrow, inline="always")
+def _borrow(a):
+    if not isinstance(a, numba.types.Array) or a.layout != "C":
+        return lambda a: a
+    dtype = a.dtype
+
+    def impl(a):
+        return numba.carray(_address_as_pointer(a.ctypes.data), a.shape, dtype=dtype)
+
+    return impl

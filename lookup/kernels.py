@@ -357,6 +357,8 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
     Same arithmetic as `creep_point` (bit for bit), software-pipelined (module docstring).
     """
     pk = borrow(pk)
+    a_over_b, ux, uy, uphi = borrow(a_over_b), borrow(ux), borrow(uy), borrow(uphi)
+    out, outside = borrow(out), borrow(outside)
     n = ux.shape[0]
     d0, d1, d2 = _creep_strides(pk)
     index = np.empty(_RING, dtype=np.int64)
@@ -473,16 +475,14 @@ def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
     i0, i1, i2, t0, t1, t2, outside, mask = _pose_cell(pk, ty, roll, yaw, right)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
     blank = outside and nan_outside
-    any_valid = False
+    bits = 0  # the valid slots, written to ``valid`` once at the end
     best = -1
     best_w = 0.0
     for s in range(out.shape[0]):
-        valid[s] = False
         if (mask >> s) & 1 and not blank:  # else no contact of the slot in this cell
             w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s)
             if wv >= 0.5:
-                valid[s] = True
-                any_valid = True
+                bits |= 1 << s
                 _slot_values(pk, s, w, j, v, ref, wv, nf, right, out)
                 continue
             if wv > best_w:
@@ -490,10 +490,12 @@ def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
                 best = s
         for f in range(nf):
             out[s, f] = math.nan
-    if not any_valid and best >= 0:
+    if bits == 0 and best >= 0:
         w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, best)
-        valid[best] = True
+        bits = 1 << best
         _slot_values(pk, best, w, j, v, ref, wv, nf, right, out)
+    for s in range(out.shape[0]):
+        valid[s] = (bits >> s) & 1 != 0
     return outside
 
 
@@ -514,6 +516,7 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
 def geometry_kernel(pk, ty, roll, yaw, right, nan_outside, out, valid, outside):
     """Batch `geometry_point`: poses (n,), ``out`` (n, nslot, NFIELD), ``valid`` (n, nslot)."""
     pk = borrow(pk)
+    out, valid = borrow(out), borrow(valid)
     for k in range(ty.shape[0]):
         outside[k] = geometry_point(pk, ty[k], roll[k], yaw[k], right, nan_outside, out[k],
                                     valid[k])
@@ -569,80 +572,83 @@ def share_load(gap, k, loaded, N):
 
 
 @numba.njit(cache=True, inline="always")
-def _forces(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right, nan_outside,
-            geo, valid, out, res, creep_outside):
-    """`forces_point` (its docstring)."""
-    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, geo, valid)
-    G = pk[H_G]
-    nslot = geo.shape[0]
-    gap = geo[:, _GAP]
-    kh = geo[:, _K]
+def _approach(geo, valid, load, load_is_approach):
+    """Common approach delta (m): given, shared (`share_load`), or the first touch (no load)."""
     if load_is_approach:
-        delta = load
-    elif load > 0.0:
-        delta = share_load(gap, kh, valid, load)
-    else:
-        delta = math.inf
-        for s in range(nslot):
-            if valid[s] and gap[s] < delta:
-                delta = gap[s]
-        if delta == math.inf:
-            delta = math.nan
+        return load
+    if load > 0.0:
+        return share_load(geo[:, _GAP], geo[:, _K], valid, load)
+    delta = math.inf
+    for s in range(geo.shape[0]):
+        if valid[s] and geo[s, _GAP] < delta:
+            delta = geo[s, _GAP]
+    return math.nan if delta == math.inf else delta
+
+
+@numba.njit(cache=True, inline="always")
+def _contact(pk, geo, s, delta, xi, eta, phi, mu, side):
+    """Normal contact of valid slot ``s``, (N, a, b, p0, penetration), and its creep record
+    (p, t0, t1, t2, t3, fx_scale, fy_scale, mz_scale, outside): the flat creep cell and
+    fractions of the reduced creepages, and the factors taking the table's (fx, fy, mz) to
+    Fx, Fy, Mz (signs of the fold and the side, mu N, sqrt(ab)); fx_scale = 0 where the contact
+    carries no load or no friction."""
+    pen = delta - geo[s, _GAP]
+    N = geo[s, _K] * pen * math.sqrt(pen) if pen > 0.0 else 0.0
+    a = 0.0
+    b = 0.0
+    p0 = 0.0
+    rec = (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
+    if N > 0.0:
+        c = np.cbrt(N)
+        a = geo[s, _A1] * c
+        b = geo[s, _B1] * c
+        p0 = 1.5 * N / (math.pi * a * b)
+        if mu > 0.0:
+            L1, L2, L3 = flexibilities(a, b, pk[H_G], geo[s, _C11], geo[s, _C22], geo[s, _C23])
+            ux, uy, uphi = reduced_creepages(a, b, p0, mu, L1, L2, L3, xi, side * eta,
+                                             side * phi)
+            p, t0, t1, t2, t3, sx, sy, co = _creep_cell(pk, a / b, ux, uy, uphi)
+            muN = mu * N
+            fys = side * sy * muN
+            rec = (p, t0, t1, t2, t3, sx * muN, fys, fys * math.sqrt(a * b), co)
+    return (N, a, b, p0, pen), rec
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
+    """(Fx, Fy, Mz) of a contact from its creep record (`_contact`)."""
+    if fxs == 0.0:
+        return 0.0, 0.0, 0.0
+    fx, fy, mz = _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3)
+    return fxs * fx, fys * fy, mzs * mz
+
+
+@numba.njit(cache=True, inline="always")
+def _invalid_row(out, s):
+    for j in range(NFORCE):
+        out[s, j] = math.nan
+
+
+@numba.njit(cache=True, inline="always")
+def _resultant(out, valid, right, delta, res):
+    """Sum of the valid contacts of ``out`` in the track frame into ``res``."""
     side = -1.0 if right else 1.0
     FX = 0.0
     FY = 0.0
     FZ = 0.0
     NT = 0.0
     any_valid = False
-    for s in range(nslot):
-        creep_outside[s] = False
-        if not valid[s]:
-            for j in range(NFORCE):
-                out[s, j] = math.nan
-            continue
-        any_valid = True
-        g = geo[s, _GAMMA]
-        pen = delta - gap[s]
-        N = kh[s] * pen * math.sqrt(pen) if pen > 0.0 else 0.0
-        out[s, 3] = N
-        out[s, 7] = g
-        out[s, 8] = pen
-        out[s, 9] = geo[s, _XC]
-        out[s, 10] = geo[s, _YC]
-        out[s, 11] = geo[s, _ZC]
-        a = 0.0
-        b = 0.0
-        p0 = 0.0
-        Fx = 0.0
-        Fy = 0.0
-        Mz = 0.0
-        if N > 0.0:
-            c = np.cbrt(N)
-            a = geo[s, _A1] * c
-            b = geo[s, _B1] * c
-            p0 = 1.5 * N / (math.pi * a * b)
-            if mu[s] > 0.0:
-                L1, L2, L3 = flexibilities(a, b, G, geo[s, _C11], geo[s, _C22], geo[s, _C23])
-                ux, uy, uphi = reduced_creepages(a, b, p0, mu[s], L1, L2, L3, xi[s],
-                                                 side * eta[s], side * phi[s])
-                fx, fy, mz, co = creep_point(pk, a / b, ux, uy, uphi)
-                creep_outside[s] = co
-                muN = mu[s] * N
-                Fx = muN * fx
-                Fy = side * muN * fy
-                Mz = side * muN * math.sqrt(a * b) * mz
-        out[s, 0] = Fx
-        out[s, 1] = Fy
-        out[s, 2] = Mz
-        out[s, 4] = a
-        out[s, 5] = b
-        out[s, 6] = p0
-        sg = math.sin(g)
-        cg = math.cos(g)
-        FX += Fx
-        FY += Fy * cg - side * N * sg
-        FZ += side * Fy * sg + N * cg
-        NT += N
+    for s in range(out.shape[0]):
+        if valid[s]:
+            any_valid = True
+            Fy = out[s, 1]
+            N = out[s, 3]
+            sg = math.sin(out[s, 7])
+            cg = math.cos(out[s, 7])
+            FX += out[s, 0]
+            FY += Fy * cg - side * N * sg
+            FZ += side * Fy * sg + N * cg
+            NT += N
     if not any_valid:
         FX = FY = FZ = NT = math.nan
     res[0] = FX
@@ -650,7 +656,6 @@ def _forces(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right, 
     res[2] = FZ
     res[3] = NT
     res[4] = delta
-    return outside
 
 
 @numba.njit(cache=True, inline="always")
@@ -668,8 +673,32 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
     Returns ``outside`` (pose).
     """
-    return _forces(borrow(pk), ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
-                   nan_outside, geo, valid, out, res, creep_outside)
+    pk = borrow(pk)
+    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, geo, valid)
+    delta = _approach(geo, valid, load, load_is_approach)
+    side = -1.0 if right else 1.0
+    d0, d1, d2 = _creep_strides(pk)
+    for s in range(geo.shape[0]):
+        if not valid[s]:
+            creep_outside[s] = False
+            _invalid_row(out, s)
+            continue
+        (N, a, b, p0, pen), (p, t0, t1, t2, t3, fxs, fys, mzs, co) = _contact(
+            pk, geo, s, delta, xi[s], eta[s], phi[s], mu[s], side)
+        out[s, 3] = N
+        out[s, 4] = a
+        out[s, 5] = b
+        out[s, 6] = p0
+        out[s, 7] = geo[s, _GAMMA]
+        out[s, 8] = pen
+        out[s, 9] = geo[s, _XC]
+        out[s, 10] = geo[s, _YC]
+        out[s, 11] = geo[s, _ZC]
+        creep_outside[s] = co
+        out[s, 0], out[s, 1], out[s, 2] = _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3,
+                                                         fxs, fys, mzs)
+    _resultant(out, valid, right, delta, res)
+    return outside
 
 
 @numba.njit(cache=True, inline="always")
@@ -698,15 +727,71 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
                   nan_outside, out, res, valid, outside, creep_outside):
     """Batch `forces_point` over n poses: creepages and mu (n, nslot), load (n,);
     ``out`` (n, nslot, NFORCE), ``res`` (n, NRESULTANT), ``valid`` (n, nslot),
-    ``outside`` (n,) and ``creep_outside`` (n, nslot) bool. Pose lines of pose k + _AHEAD are
-    prefetched while pose k is evaluated."""
+    ``outside`` (n,) and ``creep_outside`` (n, nslot) bool.
+
+    Same arithmetic as `forces_point` (bit for bit), in a three-stage pipeline: the pose lines
+    of pose k + 2 _AHEAD are prefetched; pose k + _AHEAD goes through geometry, load sharing
+    and Hertz, and the creep-table lines of its contacts are prefetched; pose k gets its creep
+    forces and resultant.
+    """
     pk = borrow(pk)
+    ty, roll, yaw, load, res, outside = borrow(ty), borrow(roll), borrow(yaw), borrow(load), \
+        borrow(res), borrow(outside)
+    xi, eta, phi, mu = borrow(xi), borrow(eta), borrow(phi), borrow(mu)
+    out, valid, creep_outside = borrow(out), borrow(valid), borrow(creep_outside)
     nslot = int(pk[H_NSLOT])
     geo = np.empty((nslot, NFIELD))
+    cell = np.zeros((_RING, nslot), dtype=np.int64)
+    rec = np.zeros((_RING, nslot, 7))
+    delta = np.empty(_RING)
+    d0, d1, d2 = _creep_strides(pk)
+    side = -1.0 if right else 1.0
     n = ty.shape[0]
-    for k in range(n):
-        if k + _AHEAD < n:
-            _pose_prefetch(pk, ty[k + _AHEAD], roll[k + _AHEAD], yaw[k + _AHEAD], right)
-        outside[k] = _forces(pk, ty[k], roll[k], yaw[k], xi[k], eta[k], phi[k], mu[k], load[k],
-                             load_is_approach, right, nan_outside, geo, valid[k], out[k],
-                             res[k], creep_outside[k])
+    for k in range(n + _AHEAD):
+        m = k + 2 * _AHEAD
+        if m < n:
+            _pose_prefetch(pk, ty[m], roll[m], yaw[m], right)
+        if k < n:
+            r = k & (_RING - 1)
+            v = valid[k]
+            outside[k] = _geometry(pk, ty[k], roll[k], yaw[k], right, nan_outside,
+                                   FORCES_NFIELD, geo, v)
+            delta[r] = _approach(geo, v, load[k], load_is_approach)
+            for s in range(nslot):
+                rec[r, s, 4] = 0.0
+                if not valid[k, s]:
+                    creep_outside[k, s] = False
+                    for c in range(NFORCE):
+                        out[k, s, c] = math.nan
+                    continue
+                (N, a, b, p0, pen), (p, t0, t1, t2, t3, fxs, fys, mzs, co) = _contact(
+                    pk, geo, s, delta[r], xi[k, s], eta[k, s], phi[k, s], mu[k, s], side)
+                out[k, s, 3] = N
+                out[k, s, 4] = a
+                out[k, s, 5] = b
+                out[k, s, 6] = p0
+                out[k, s, 7] = geo[s, _GAMMA]
+                out[k, s, 8] = pen
+                out[k, s, 9] = geo[s, _XC]
+                out[k, s, 10] = geo[s, _YC]
+                out[k, s, 11] = geo[s, _ZC]
+                creep_outside[k, s] = co
+                cell[r, s] = p
+                rec[r, s, 0] = t0
+                rec[r, s, 1] = t1
+                rec[r, s, 2] = t2
+                rec[r, s, 3] = t3
+                rec[r, s, 4] = fxs
+                rec[r, s, 5] = fys
+                rec[r, s, 6] = mzs
+                if fxs != 0.0:
+                    _creep_prefetch(pk, d0, d1, d2, p)
+        j = k - _AHEAD
+        if j >= 0:
+            r = j & (_RING - 1)
+            for s in range(nslot):
+                if valid[j, s]:
+                    out[j, s, 0], out[j, s, 1], out[j, s, 2] = _creep_forces(
+                        pk, d0, d1, d2, cell[r, s], rec[r, s, 0], rec[r, s, 1], rec[r, s, 2],
+                        rec[r, s, 3], rec[r, s, 4], rec[r, s, 5], rec[r, s, 6])
+            _resultant(out[j], valid[j], right, delta[r], res[j])
