@@ -499,7 +499,7 @@ def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
     return outside
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
     """Per-slot pose fields at one pose into ``out`` (nslot, NFIELD), ``valid`` (nslot).
 
@@ -658,7 +658,7 @@ def _resultant(out, valid, right, delta, res):
     res[4] = delta
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
                  nan_outside, geo, valid, out, res, creep_outside):
     """Contact forces of one wheel at one pose (see module docstring for frames).

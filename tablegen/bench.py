@@ -15,6 +15,9 @@ which on a machine shared with other jobs also holds the time spent waiting for 
   (its cost excludes the folding and mapping the lookup does);
 - ``forces_pose``, ``forces_contact``: `lookup.kernels.forces_kernel` (geometry + load sharing +
   creep for every slot) per wheel and per loaded contact, random poses, loads, creepages;
+- ``forces_contact_trajectory``: the same on poses along a sinusoid (20 hunting cycles over
+  the n poses, 80 % of the ty range, roll and yaw 30 % of theirs), consecutive poses close as in
+  a time-stepping code;
 - ``user_numba_creep``: a user's ``@njit`` loop calling `flexibilities`, `reduced_creepages` and
   `creep_point` per contact (the creep part of a dynamics code);
 - ``user_numba_forces``: a user's ``@njit`` loop calling `forces_point` per wheel;
@@ -65,6 +68,7 @@ BENCH_FIELDS: dict[str, str] = {
     "rgi": "scipy RegularGridInterpolator per query, same creep grid (batched)",
     "forces_pose": "full forces per wheel (forces_kernel, batched)",
     "forces_contact": "full forces per loaded contact (forces_kernel, batched)",
+    "forces_contact_trajectory": "same, consecutive poses along a hunting trajectory",
     "user_numba_creep": "user @njit loop: similarity + creep_point per contact",
     "user_numba_forces": "user @njit loop: forces_point per wheel",
     "scalar_forces_call": "Table.forces, one Python call at one pose",
@@ -246,6 +250,21 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
         "user_numba_creep",
         lambda: _user_creep_loop(args, a_, b_, p0_, mus, *cij, xis, etas, phis), repeat, k.size)
 
+    phase = np.linspace(0.0, 40.0 * np.pi, n)
+    half = [0.5 * (a[-1] - a[0]) for a in (table.ty, table.roll, table.yaw)]
+    mid = [0.5 * (a[-1] + a[0]) for a in (table.ty, table.roll, table.yaw)]
+    path = (np.ascontiguousarray(mid[0] + 0.8 * half[0] * np.sin(phase)),
+            np.ascontiguousarray(mid[1] + 0.3 * half[1] * np.sin(phase)),
+            np.ascontiguousarray(mid[2] + 0.3 * half[2] * np.cos(phase)))
+
+    def forces_path():
+        forces_kernel(args, *path, xi, eta, phi, mu, load, False, False, False, fo, res,
+                      valid, outside, cflags)
+
+    t_path = clock.best("forces_contact_trajectory", forces_path, repeat, n)
+    loaded_path = max(int(np.count_nonzero(valid & (fo[:, :, 3] > 0))), 1)
+    sec["forces_contact_trajectory"] = t_path * n / loaded_path
+    clock.wall["forces_contact_trajectory"] *= n / loaded_path
     sec["scalar_forces_call"] = clock.best(
         "scalar_forces_call",
         lambda: table.forces(0.5 * (table.ty[0] + table.ty[-1]), 0.0, 0.0, 1e-3, 0.0, 0.0, 0.3,
