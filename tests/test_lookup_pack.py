@@ -1,0 +1,62 @@
+"""The packed table of the runtime: round trip, per-cell slot masks, unreferenced views."""
+
+import numba
+import numpy as np
+import pytest
+
+from lookup import kernels
+from lookup.intrinsics import borrow
+
+
+def _parts(rng, shape=(5, 4, 1), nslot=3):
+    ty, roll, yaw = (np.sort(rng.uniform(-1, 1, n)) for n in shape)
+    values = rng.normal(size=shape + (nslot, kernels.NFIELD))
+    valid = rng.random(shape + (nslot,)) < 0.3
+    log_ab = np.linspace(-1.0, 1.0, 3)
+    s, t, sigma = np.linspace(0, 1, 4), np.linspace(0, 1, 3), np.linspace(-1, 1, 5)
+    F = rng.normal(size=(3, 4, 3, 5, 3))
+    return dict(ty=ty, roll=roll, yaw=yaw, values=values, valid=valid, log_ab=log_ab, s=s, t=t,
+                sigma=sigma, F=F)
+
+
+def test_pack_unpack_round_trip_and_read_only():
+    p = _parts(np.random.default_rng(1))
+    pk = kernels.pack(**p, creep_scale=3.0, G=8e10)
+    got = kernels.unpack(pk)
+    for name, want in p.items():
+        np.testing.assert_array_equal(got[name] != 0 if name == "valid" else got[name], want)
+    assert pk[kernels.H_LENGTH] == pk.size and pk[kernels.H_VERSION] == kernels.PACK_VERSION
+    assert (pk[kernels.H_SCALE], pk[kernels.H_G], kernels.slot_count(pk)) == (3.0, 8e10, 3)
+    with pytest.raises(ValueError):
+        pk[0] = 2.0  # the kernels rely on the block not changing under them
+
+
+def test_cell_masks_are_the_slots_at_the_eight_corners():
+    p = _parts(np.random.default_rng(2))
+    v = p["valid"]
+    masks = kernels.cell_masks(v)
+    assert masks.shape == (4, 3, 1)  # a length-one yaw axis has one cell, its node
+    for i0, i1 in np.ndindex(4, 3):
+        corners = v[i0:i0 + 2, i1:i1 + 2, 0].reshape(-1, v.shape[3]).any(axis=0)
+        assert int(masks[i0, i1, 0]) == sum(1 << s for s in np.flatnonzero(corners))
+
+
+def test_pack_refuses_inconsistent_parts():
+    p = _parts(np.random.default_rng(3))
+    p["F"] = p["F"][:, :-1]
+    with pytest.raises(ValueError, match="creep F"):
+        kernels.pack(**p, creep_scale=3.0, G=8e10)
+
+
+@numba.njit
+def _through_borrow(a):
+    b = borrow(a)
+    b[0] += 1.0  # writes reach the array
+    return b.sum()
+
+
+def test_borrow_views_contiguous_arrays_and_passes_others():
+    a = np.arange(6.0)
+    assert _through_borrow(a) == 16.0 and a[0] == 1.0
+    strided = np.arange(12.0)[::2]  # not C-contiguous: returned as it is
+    assert _through_borrow(strided) == 31.0 and strided[0] == 1.0
