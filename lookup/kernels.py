@@ -37,9 +37,9 @@ right-handed frame (x forward, z the normal (+sin g, cos g) in track (y, z), lat
 (cos g, -sin g)), so eta, phi, Fy and Mz change sign with respect to the mirrored left pair,
 and y_contact is returned in the track frame (negative).
 
-Batch kernels (`creep_kernel`, `forces_kernel`) are software-pipelined: they locate query
-k + `_AHEAD` and prefetch the table lines it will read while they evaluate query k, so random
-queries over a table larger than the caches overlap their memory reads.
+Batch kernels (`creep_kernel`, `forces_kernel`) are software-pipelined: they locate the creep
+cell of query k + `_AHEAD` and prefetch the table lines it will read while they evaluate query
+k, so random queries over a table larger than the caches overlap their memory reads.
 """
 
 import math
@@ -542,7 +542,7 @@ def share_load(gap, k, loaded, N):
                 kmin = k[s]
     if lo == math.inf:
         return math.nan
-    hi = lo + (N / kmin) ** (2.0 / 3.0)
+    hi = lo + np.cbrt(N / kmin) ** 2
     if ncand == 1:  # one contact: the closed form
         return hi
     d = hi
@@ -673,7 +673,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
     Returns ``outside`` (pose).
     """
-    pk = borrow(pk)
+    pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
     outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, geo, valid)
     delta = _approach(geo, valid, load, load_is_approach)
     side = -1.0 if right else 1.0
@@ -701,27 +701,6 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     return outside
 
 
-@numba.njit(cache=True, inline="always")
-def _pose_prefetch(pk, ty, roll, yaw, right):
-    """Prefetch the lines a pose's valid slots will read (fields used by `forces_point` and
-    valid flags at the 8 corners)."""
-    i0, i1, i2, t0, t1, t2, o, mask = _pose_cell(pk, ty, roll, yaw, right)
-    if mask == 0:
-        return
-    node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
-    nslot = int(pk[H_NSLOT])
-    oP = int(pk[H_P])
-    oV = int(pk[H_V])
-    for s in range(nslot):
-        if (mask >> s) & 1:
-            for c in range(8):
-                j = node + (c & 1) * s0 + ((c >> 1) & 1) * s1 + (c >> 2) * s2
-                prefetch(pk, oV + j * nslot + s)
-                q = oP + (j * nslot + s) * NFIELD
-                prefetch(pk, q)
-                prefetch(pk, q + FORCES_NFIELD - 1)
-
-
 @numba.njit(cache=True)
 def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
                   nan_outside, out, res, valid, outside, creep_outside):
@@ -729,28 +708,34 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     ``out`` (n, nslot, NFORCE), ``res`` (n, NRESULTANT), ``valid`` (n, nslot),
     ``outside`` (n,) and ``creep_outside`` (n, nslot) bool.
 
-    Same arithmetic as `forces_point` (bit for bit), in a three-stage pipeline: the pose lines
-    of pose k + 2 _AHEAD are prefetched; pose k + _AHEAD goes through geometry, load sharing
-    and Hertz, and the creep-table lines of its contacts are prefetched; pose k gets its creep
-    forces and resultant.
+    Same arithmetic as `forces_point` (bit for bit), in a two-stage pipeline: pose k + _AHEAD
+    goes through geometry, load sharing and Hertz, and the creep-table lines of its contacts
+    are prefetched; pose k gets its creep forces and resultant. (Prefetching the pose lines one
+    stage earlier was measured too: it cost more than it saved, 565 vs 520 ns per pose.)
     """
+    nslot = int(pk[H_NSLOT])
+    _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
+                     nan_outside, out, res, valid, outside, creep_outside,
+                     np.empty((nslot, NFIELD)), np.zeros((_RING, nslot), dtype=np.int64),
+                     np.zeros((_RING, nslot, 7)), np.empty(_RING))
+
+
+@numba.njit(cache=True)
+def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
+                     nan_outside, out, res, valid, outside, creep_outside, geo, cell, rec, delta):
+    """`forces_kernel` with its work arrays (held by the caller, so borrowed here: the slices
+    the contact stage takes of them count no references)."""
     pk = borrow(pk)
     ty, roll, yaw, load, res, outside = borrow(ty), borrow(roll), borrow(yaw), borrow(load), \
         borrow(res), borrow(outside)
     xi, eta, phi, mu = borrow(xi), borrow(eta), borrow(phi), borrow(mu)
     out, valid, creep_outside = borrow(out), borrow(valid), borrow(creep_outside)
+    geo, cell, rec, delta = borrow(geo), borrow(cell), borrow(rec), borrow(delta)
     nslot = int(pk[H_NSLOT])
-    geo = np.empty((nslot, NFIELD))
-    cell = np.zeros((_RING, nslot), dtype=np.int64)
-    rec = np.zeros((_RING, nslot, 7))
-    delta = np.empty(_RING)
     d0, d1, d2 = _creep_strides(pk)
     side = -1.0 if right else 1.0
     n = ty.shape[0]
     for k in range(n + _AHEAD):
-        m = k + 2 * _AHEAD
-        if m < n:
-            _pose_prefetch(pk, ty[m], roll[m], yaw[m], right)
         if k < n:
             r = k & (_RING - 1)
             v = valid[k]
