@@ -237,19 +237,24 @@ def locate(pk, off, n, inv_h, x):
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_cell(pk, a_over_b, ux, uy, uphi):
+def _creep_header(pk):
+    """The creep table's header words a query needs, as plain scalars (read once per batch):
+    node counts and offsets of ln(a/b), s, t, sigma, offset of F, scale c, 1/steps."""
+    return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
+            int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), int(pk[H_F]),
+            pk[H_SCALE], pk[H_INVH + 3], pk[H_INVH + 4], pk[H_INVH + 5], pk[H_INVH + 6])
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     """Cell of one creep query: (p, t0, t1, t2, t3, sign_x, sign_y, outside).
 
-    Folds the query into the stored box (`lookup.similarity.creep_coordinates`) and locates it
-    on the four axes; ``p`` is the flat index of the cell's first corner in ``pk``. ``outside``
-    is True when ln(a/b) left the table (clamped: the whole query is then the edge's, spin
-    weighting included) or a/b is NaN.
+    ``hd`` is `_creep_header`. Folds the query into the stored box
+    (`lookup.similarity.creep_coordinates`) and locates it on the four axes; ``p`` is the flat
+    index of the cell's first corner in ``pk``. ``outside`` is True when ln(a/b) left the table
+    (clamped: the whole query is then the edge's, spin weighting included) or a/b is NaN.
     """
-    nab = int(pk[H_NAB])
-    ns = int(pk[H_NS])
-    nt = int(pk[H_NT])
-    nsig = int(pk[H_NSIGMA])
-    oab = int(pk[H_LOG_AB])
+    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
     lab = math.log(a_over_b)
     outside = False
     lo = pk[oab]
@@ -258,12 +263,12 @@ def _creep_cell(pk, a_over_b, ux, uy, uphi):
         lab = min(max(lab, lo), hi)
         a_over_b = math.exp(lab)
         outside = True
-    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, a_over_b, pk[H_SCALE])
-    i0, t0, o = locate(pk, oab, nab, pk[H_INVH + 3], lab)
-    i1, t1, _ = locate(pk, int(pk[H_S]), ns, pk[H_INVH + 4], s)
-    i2, t2, _ = locate(pk, int(pk[H_T]), nt, pk[H_INVH + 5], t)
-    i3, t3, _ = locate(pk, int(pk[H_SIGMA]), nsig, pk[H_INVH + 6], sigma)
-    p = int(pk[H_F]) + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3
+    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, a_over_b, c)
+    i0, t0, o = locate(pk, oab, nab, h0, lab)
+    i1, t1, _ = locate(pk, o_s, ns, h1, s)
+    i2, t2, _ = locate(pk, o_t, nt, h2, t)
+    i3, t3, _ = locate(pk, o_sig, nsig, h3, sigma)
+    p = o_f + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3
     return p, t0, t1, t2, t3, sign_x, sign_y, outside or o
 
 
@@ -338,7 +343,8 @@ def creep_point(pk, a_over_b, ux, uy, uphi):
     is True when ln(a/b) left the table's range (clamped).
     """
     pk = borrow(pk)
-    p, t0, t1, t2, t3, sign_x, sign_y, outside = _creep_cell(pk, a_over_b, ux, uy, uphi)
+    p, t0, t1, t2, t3, sign_x, sign_y, outside = _creep_cell(pk, _creep_header(pk), a_over_b,
+                                                             ux, uy, uphi)
     d0, d1, d2 = _creep_strides(pk)
     fx, fy, mz = _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3)
     return sign_x * fx, sign_y * fy, sign_y * mz, outside
@@ -361,13 +367,14 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
     out, outside = borrow(out), borrow(outside)
     n = ux.shape[0]
     d0, d1, d2 = _creep_strides(pk)
+    hd = _creep_header(pk)
     index = np.empty(_RING, dtype=np.int64)
     frac = np.empty((_RING, 6))
     flag = np.empty(_RING, dtype=np.bool_)
     for k in range(n + _AHEAD):
         if k < n:
             r = k & (_RING - 1)
-            p, t0, t1, t2, t3, sx, sy, o = _creep_cell(pk, a_over_b[k], ux[k], uy[k], uphi[k])
+            p, t0, t1, t2, t3, sx, sy, o = _creep_cell(pk, hd, a_over_b[k], ux[k], uy[k], uphi[k])
             _creep_prefetch(pk, d0, d1, d2, p)
             index[r] = p
             frac[r, 0] = t0
@@ -607,7 +614,8 @@ def _contact(pk, geo, s, delta, xi, eta, phi, mu, side):
             L1, L2, L3 = flexibilities(a, b, pk[H_G], geo[s, _C11], geo[s, _C22], geo[s, _C23])
             ux, uy, uphi = reduced_creepages(a, b, p0, mu, L1, L2, L3, xi, side * eta,
                                              side * phi)
-            p, t0, t1, t2, t3, sx, sy, co = _creep_cell(pk, a / b, ux, uy, uphi)
+            p, t0, t1, t2, t3, sx, sy, co = _creep_cell(pk, _creep_header(pk), a / b, ux, uy,
+                                                        uphi)
             muN = mu * N
             fys = side * sy * muN
             rec = (p, t0, t1, t2, t3, sx * muN, fys, fys * math.sqrt(a * b), co)
