@@ -623,6 +623,20 @@ def _contact(pk, geo, s, delta, xi, eta, phi, mu, side):
 
 
 @numba.njit(cache=True, inline="always")
+def _write_contact(out, s, geo, N, a, b, p0, pen):
+    """The normal-contact columns of slot ``s`` (all but Fx, Fy, Mz) into ``out[s]``."""
+    out[s, 3] = N
+    out[s, 4] = a
+    out[s, 5] = b
+    out[s, 6] = p0
+    out[s, 7] = geo[s, _GAMMA]
+    out[s, 8] = pen
+    out[s, 9] = geo[s, _XC]
+    out[s, 10] = geo[s, _YC]
+    out[s, 11] = geo[s, _ZC]
+
+
+@numba.njit(cache=True, inline="always")
 def _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
     """(Fx, Fy, Mz) of a contact from its creep record (`_contact`)."""
     if fxs == 0.0:
@@ -693,15 +707,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
             continue
         (N, a, b, p0, pen), (p, t0, t1, t2, t3, fxs, fys, mzs, co) = _contact(
             pk, geo, s, delta, xi[s], eta[s], phi[s], mu[s], side)
-        out[s, 3] = N
-        out[s, 4] = a
-        out[s, 5] = b
-        out[s, 6] = p0
-        out[s, 7] = geo[s, _GAMMA]
-        out[s, 8] = pen
-        out[s, 9] = geo[s, _XC]
-        out[s, 10] = geo[s, _YC]
-        out[s, 11] = geo[s, _ZC]
+        _write_contact(out, s, geo, N, a, b, p0, pen)
         creep_outside[s] = co
         out[s, 0], out[s, 1], out[s, 2] = _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3,
                                                          fxs, fys, mzs)
@@ -754,20 +760,11 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
                 rec[r, s, 4] = 0.0
                 if not valid[k, s]:
                     creep_outside[k, s] = False
-                    for c in range(NFORCE):
-                        out[k, s, c] = math.nan
+                    _invalid_row(out[k], s)
                     continue
                 (N, a, b, p0, pen), (p, t0, t1, t2, t3, fxs, fys, mzs, co) = _contact(
                     pk, geo, s, delta[r], xi[k, s], eta[k, s], phi[k, s], mu[k, s], side)
-                out[k, s, 3] = N
-                out[k, s, 4] = a
-                out[k, s, 5] = b
-                out[k, s, 6] = p0
-                out[k, s, 7] = geo[s, _GAMMA]
-                out[k, s, 8] = pen
-                out[k, s, 9] = geo[s, _XC]
-                out[k, s, 10] = geo[s, _YC]
-                out[k, s, 11] = geo[s, _ZC]
+                _write_contact(out[k], s, geo, N, a, b, p0, pen)
                 creep_outside[k, s] = co
                 cell[r, s] = p
                 rec[r, s, 0] = t0
