@@ -32,6 +32,7 @@ Mz = mu N_k sqrt(ab) mz. A table is immutable once open; reads are thread-safe.
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -332,17 +333,20 @@ class Table:
         self._check_range(t, r, y, right, policy)
         n = t.size
         cshape = shape + (self.nslot,)
-        per_contact = []
-        for name, v in (("xi", xi), ("eta", eta), ("phi", phi), ("mu", mu)):
-            a = _broadcast_to(name, v, cshape).reshape(n, self.nslot)
-            _require(a, name, np.isfinite, "finite")
-            per_contact.append(a)
-        _require(per_contact[3], "mu", lambda v: v >= 0, ">= 0")
+        names = ("xi", "eta", "phi", "mu")
+        per_contact = [_broadcast_to(name, v, cshape).reshape(n, self.nslot)
+                       for name, v in zip(names, (xi, eta, phi, mu), strict=True)]
         load_in = approach if N is None else N
         load = _broadcast_to("N" if N is not None else "approach", load_in, shape).ravel()
-        _require(load, "load", np.isfinite, "finite")
-        if N is not None:
-            _require(load, "N", lambda v: v >= 0, ">= 0")
+        block = np.concatenate([a.ravel() for a in per_contact] + [load])
+        if not (np.isfinite(block).all() and per_contact[3].min(initial=0.0) >= 0
+                and (N is None or load.min(initial=0.0) >= 0)):  # one test; details if it fails
+            for name, a in zip(names, per_contact, strict=True):
+                _require(a, name, np.isfinite, "finite")
+            _require(per_contact[3], "mu", lambda v: v >= 0, ">= 0")
+            _require(load, "load", np.isfinite, "finite")
+            if N is not None:
+                _require(load, "N", lambda v: v >= 0, ">= 0")
         out = np.empty((n, self.nslot, kernels.NFORCE))
         res = np.empty((n, kernels.NRESULTANT))
         valid = np.empty((n, self.nslot), dtype=np.bool_)
@@ -415,6 +419,12 @@ def _raise_outside(name, values, lo, hi, unit, mask) -> None:
 
 
 def _broadcast_poses(ty, roll, yaw) -> tuple[tuple[int, ...], tuple[np.ndarray, ...]]:
+    if all(isinstance(v, (float, int)) for v in (ty, roll, yaw)):  # one pose: no broadcasting
+        flat = tuple(np.array([v], dtype=np.float64) for v in (ty, roll, yaw))
+        if not all(math.isfinite(v) for v in (ty, roll, yaw)):
+            for name, v in zip(("ty", "roll", "yaw"), flat, strict=True):
+                _require(v, name, np.isfinite, "finite")
+        return (), flat
     try:
         arrs = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (ty, roll, yaw)))
     except ValueError as exc:
@@ -427,6 +437,8 @@ def _broadcast_poses(ty, roll, yaw) -> tuple[tuple[int, ...], tuple[np.ndarray, 
 
 def _broadcast_to(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     v = np.asarray(value, dtype=np.float64)
+    if v.ndim == 0:
+        return np.full(shape, v)
     try:
         return np.ascontiguousarray(np.broadcast_to(v, shape))
     except ValueError:
