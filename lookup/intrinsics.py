@@ -1,10 +1,11 @@
 """Two LLVM-level helpers numba lacks, used by the `lookup.kernels` hot paths.
 
-``borrow(pk)``: a view of a 1-D float64 array without a reference count. numba increments and
-decrements (atomically, through a call) the count of an array each time an inlined function
-takes it as an argument; inside a query that costs more than the interpolation (measured on
-the creep lookup: 106 -> 65 ns per random query). The view is only valid while the caller
-holds the array, which a kernel call always does.
+``borrow(a)``: a view of a C-contiguous array (any shape and dtype) without a reference count;
+other layouts pass through unchanged. numba increments and decrements (atomically, through a
+call) the count of an array each time an inlined function takes it as an argument or a view of
+it is made; inside a query that costs more than the interpolation (measured on the creep
+lookup: 106 -> 65 ns per random query). The view is only valid while the caller holds the
+array, which a kernel call always does.
 
 ``prefetch(array, index)``: LLVM ``llvm.prefetch`` (read, high temporal locality, data cache;
 numba has none). The batch kernels of `lookup.kernels` locate query k + D while they

@@ -3,9 +3,10 @@
 They take the table as one C-contiguous float64 array, ``pk = Table.kernel_args()`` (built by
 `pack`): a header of `HEADER` words, then the pose axes, the pose fields, the valid flags, the
 per-cell slot masks, the creep axes and the creep forces. One array and not a tuple of arrays:
-numba increments and decrements the reference count of every array a kernel takes out of a
-tuple, which cost more than the interpolation itself (measured: 15 arrays, about 100 ns per
-query); and the same block serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
+numba increments and decrements (atomically) the reference count of every array an inlined
+kernel takes out of a tuple, which cost more than the interpolation itself (with
+`lookup.intrinsics.borrow`, creep lookup 106 -> 65 ns per random query); and the same block
+serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
 
     pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
     pose values [ty, roll, yaw, slot, field]   fields `lookup.format.POSE_FIELD_NAMES`
@@ -418,7 +419,7 @@ def _pose_steps(pk, i0, i1, i2):
     (0 along a length-one axis), in units of nodes (a node holds nslot slots)."""
     nroll = int(pk[H_NROLL])
     nyaw = int(pk[H_NYAW])
-    s2 = 1 if int(pk[H_NYAW]) > 1 else 0
+    s2 = 1 if nyaw > 1 else 0
     s1 = nyaw if nroll > 1 else 0
     s0 = nroll * nyaw if int(pk[H_NTY]) > 1 else 0
     return (i0 * nroll + i1) * nyaw + i2, s0, s1, s2
@@ -580,7 +581,8 @@ def share_load(gap, k, loaded, N):
 
 @numba.njit(cache=True, inline="always")
 def _approach(geo, valid, load, load_is_approach):
-    """Common approach delta (m): given, shared (`share_load`), or the first touch (no load)."""
+    """Common approach delta (m): ``load`` itself when ``load_is_approach``, else shared from
+    the total normal load ``load`` (N) by `share_load`, or the lowest gap when ``load`` is 0."""
     if load_is_approach:
         return load
     if load > 0.0:
@@ -594,7 +596,8 @@ def _approach(geo, valid, load, load_is_approach):
 
 @numba.njit(cache=True, inline="always")
 def _contact(pk, geo, s, delta, xi, eta, phi, mu, side):
-    """Normal contact of valid slot ``s``, (N, a, b, p0, penetration), and its creep record
+    """Normal contact of valid slot ``s`` at the common approach ``delta`` (m): (N (N), a, b
+    (m), p0 (Pa), penetration (m)), and its creep record
     (p, t0, t1, t2, t3, fx_scale, fy_scale, mz_scale, outside): the flat creep cell and
     fractions of the reduced creepages, and the factors taking the table's (fx, fy, mz) to
     Fx, Fy, Mz (signs of the fold and the side, mu N, sqrt(ab)); fx_scale = 0 where the contact
@@ -638,7 +641,8 @@ def _write_contact(out, s, geo, N, a, b, p0, pen):
 
 @numba.njit(cache=True, inline="always")
 def _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
-    """(Fx, Fy, Mz) of a contact from its creep record (`_contact`)."""
+    """(Fx, Fy (N), Mz (N m)) of a contact, in its contact frame, from its creep record
+    (`_contact`)."""
     if fxs == 0.0:
         return 0.0, 0.0, 0.0
     fx, fy, mz = _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3)
@@ -653,7 +657,9 @@ def _invalid_row(out, s):
 
 @numba.njit(cache=True, inline="always")
 def _resultant(out, valid, right, delta, res):
-    """Sum of the valid contacts of ``out`` in the track frame into ``res``."""
+    """Sum of the valid contacts of ``out`` into ``res``: Fx, Fy, Fz of the rail on the wheel
+    in the track frame (N; left (Fy, Fz) = Fy (cos g, sin g) + N (-sin g, cos g), right
+    Fy (cos g, -sin g) + N (sin g, cos g)), total N (N), and the approach ``delta`` (m)."""
     side = -1.0 if right else 1.0
     FX = 0.0
     FY = 0.0
