@@ -1,4 +1,4 @@
-"""Two LLVM-level helpers numba lacks, used by the `lookup.kernels` hot paths.
+"""Three LLVM-level helpers numba lacks, used by the `lookup.kernels` hot paths.
 
 ``borrow(a)``: a view of a C-contiguous array (any shape and dtype) without a reference count;
 other layouts pass through unchanged. numba increments and decrements (atomically, through a
@@ -11,6 +11,12 @@ array, which a kernel call always does.
 numba has none). The batch kernels of `lookup.kernels` locate query k + D while they
 interpolate query k and prefetch the lines query k + D will read, so the random reads of a
 large table overlap instead of stalling one after the other. A prefetch never faults.
+
+``load(array, index)``: ``array.flat[index]`` without numba's negative-index wraparound (a
+compare and a conditional move per read, which numba emits for every signed index it cannot
+prove non-negative). The kernels compute their flat indices from located cells, which are
+never negative; no bounds check either way (numba has none by default). Measured on the creep
+lookup (48 table reads per query): 44 -> 35 ns per query in cache, 65-80 -> 50-60 ns random.
 """
 
 import numba
@@ -18,7 +24,7 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["borrow", "prefetch"]
+__all__ = ["borrow", "load", "prefetch"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -43,6 +49,21 @@ def prefetch(typingctx, arr, index):
         fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
         builder.call(fn, [ptr, ir.Constant(_I32, 0), ir.Constant(_I32, 3), ir.Constant(_I32, 1)])
         return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def load(typingctx, arr, index):
+    """``arr.flat[index]`` of a C-contiguous array without the negative-index wraparound."""
+    if not isinstance(arr, numba.types.Array) or not isinstance(index, numba.types.Integer):
+        return None
+    sig = arr.dtype(arr, index)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        index = context.cast(builder, args[1], signature.args[1], numba.types.intp)
+        return builder.load(builder.gep(ary.data, [index], inbounds=True))
 
     return sig, codegen
 

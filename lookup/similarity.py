@@ -116,14 +116,12 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: flo
         infinite = True
     else:
         infinite = False
-    sign_x = 1.0
-    if ux < 0.0:
-        ux, uy, uphi = -ux, -uy, -uphi
-        sign_x = -1.0
-    sign_y = sign_x
-    if uy < 0.0:
-        uy, uphi = -uy, -uphi
-        sign_y = -sign_x
+    # products by +-1 rather than branches: random signs mispredict half the time
+    sign_x = -1.0 if ux < 0.0 else 1.0
+    ux, uy, uphi = ux * sign_x, uy * sign_x, uphi * sign_x
+    flip_y = -1.0 if uy < 0.0 else 1.0
+    uy, uphi = uy * flip_y, uphi * flip_y
+    sign_y = sign_x * flip_y
     if not infinite:
         uphi *= math.sqrt(a_over_b)
     lin = ux + uy

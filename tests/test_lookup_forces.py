@@ -75,6 +75,30 @@ def test_load_sharing_conserves_the_total_and_obeys_hertz_per_contact(table):
                                (N[alone] / geo["k_hertz"][alone, 0]) ** (2 / 3), rtol=1e-12)
 
 
+def test_share_load_closed_forms_and_residual():
+    """share_load against its closed forms: equal gaps act as one contact of stiffness sum k;
+    a candidate whose gap lies above the single-contact approach carries nothing; any set of
+    gaps conserves the load to rounding."""
+    from lookup.kernels import share_load
+
+    k = np.array([6e10, 2.5e10, 8e10])
+    on = np.array([True, True, True])
+    N = 7.5e4
+    gap = np.full(3, 3e-5)
+    np.testing.assert_allclose(share_load(gap, k, on, N), 3e-5 + (N / k.sum()) ** (2 / 3),
+                               rtol=1e-14)
+    alone = (N / k[0]) ** (2 / 3)
+    gap = np.array([0.0, 1.5 * alone, 2.0 * alone])
+    np.testing.assert_allclose(share_load(gap, k, on, N), alone, rtol=1e-14)
+    rng = np.random.default_rng(11)
+    for _ in range(2000):
+        gap = np.concatenate([[0.0], rng.uniform(0.0, 2e-4, 2)])
+        load = rng.uniform(1e3, 2e5)
+        d = share_load(gap, k, on, load)
+        np.testing.assert_allclose((k * np.clip(d - gap, 0.0, None) ** 1.5).sum(), load,
+                                   rtol=1e-14)
+
+
 def test_given_approach_round_trips_with_given_load(table):
     rng = np.random.default_rng(6)
     t, r, y = random_poses(rng, 100)
