@@ -50,7 +50,7 @@ import numpy as np
 
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
 from lookup.intrinsics import borrow, load, prefetch
-from lookup.similarity import creep_coordinates, flexibilities, reduced_creepages
+from lookup.similarity import creep_coordinates, hertz_reduced_creepages, weighted_coordinates
 
 NFIELD = len(POSE_FIELD_INDEX)
 _GAP = POSE_FIELD_INDEX["gap"]
@@ -248,6 +248,32 @@ def _creep_header(pk):
 
 
 @numba.njit(cache=True, inline="always")
+def _creep_ratio(pk, hd, a_over_b):
+    """ln(a/b) of a creep query clamped to the table and the a/b it stands for:
+    (lab, a_over_b, outside); ``outside`` also when a/b is NaN."""
+    nab, oab = hd[0], hd[4]
+    lab = math.log(a_over_b)
+    lo = load(pk, oab)
+    hi = load(pk, oab + nab - 1)
+    if lab < lo or lab > hi:
+        lab = min(max(lab, lo), hi)
+        return lab, math.exp(lab), True
+    return lab, a_over_b, lab != lab
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_locate(pk, hd, lab, s, t, sigma):
+    """Creep cell of table coordinates: (p, t0, t1, t2, t3) with ``p`` the flat index of the
+    cell's first corner in ``pk``."""
+    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
+    i0, t0, _ = locate(pk, oab, nab, h0, lab)
+    i1, t1, _ = locate(pk, o_s, ns, h1, s)
+    i2, t2, _ = locate(pk, o_t, nt, h2, t)
+    i3, t3, _ = locate(pk, o_sig, nsig, h3, sigma)
+    return o_f + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3, t0, t1, t2, t3
+
+
+@numba.njit(cache=True, inline="always")
 def _creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     """Cell of one creep query: (p, t0, t1, t2, t3, sign_x, sign_y, outside).
 
@@ -256,22 +282,23 @@ def _creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     index of the cell's first corner in ``pk``. ``outside`` is True when ln(a/b) left the table
     (clamped: the whole query is then the edge's, spin weighting included) or a/b is NaN.
     """
-    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
-    lab = math.log(a_over_b)
-    outside = False
-    lo = load(pk, oab)
-    hi = load(pk, oab + nab - 1)
-    if lab < lo or lab > hi:
-        lab = min(max(lab, lo), hi)
-        a_over_b = math.exp(lab)
-        outside = True
-    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, a_over_b, c)
-    i0, t0, o = locate(pk, oab, nab, h0, lab)
-    i1, t1, _ = locate(pk, o_s, ns, h1, s)
-    i2, t2, _ = locate(pk, o_t, nt, h2, t)
-    i3, t3, _ = locate(pk, o_sig, nsig, h3, sigma)
-    p = o_f + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3
-    return p, t0, t1, t2, t3, sign_x, sign_y, outside or o
+    lab, ab, outside = _creep_ratio(pk, hd, a_over_b)
+    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[9])
+    p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
+    return p, t0, t1, t2, t3, sign_x, sign_y, outside
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_cell_weighted(pk, hd, a_over_b, ux, uy, w):
+    """`_creep_cell` of reduced creepages with the spin weighted, w = uphi sqrt(a/b)
+    (`lookup.similarity.hertz_reduced_creepages`); outside the a/b range the weight is the
+    edge's, as in `_creep_cell`."""
+    lab, ab, outside = _creep_ratio(pk, hd, a_over_b)
+    if outside:
+        w *= math.sqrt(ab / a_over_b)
+    s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, hd[9])
+    p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
+    return p, t0, t1, t2, t3, sign_x, sign_y, outside
 
 
 @numba.njit(cache=True, inline="always")
@@ -623,11 +650,11 @@ def _contact(pk, geo, s, delta, xi, eta, phi, mu, side):
         b = geo[s, _B1] * c
         p0 = 1.5 * N / (math.pi * a * b)
         if mu > 0.0:
-            L1, L2, L3 = flexibilities(a, b, pk[H_G], geo[s, _C11], geo[s, _C22], geo[s, _C23])
-            ux, uy, uphi = reduced_creepages(a, b, p0, mu, L1, L2, L3, xi, side * eta,
-                                             side * phi)
-            p, t0, t1, t2, t3, sx, sy, co = _creep_cell(pk, _creep_header(pk), a / b, ux, uy,
-                                                        uphi)
+            ux, uy, w = hertz_reduced_creepages(a, b, N, mu, pk[H_G], geo[s, _C11],
+                                                geo[s, _C22], geo[s, _C23], xi, side * eta,
+                                                side * phi)
+            p, t0, t1, t2, t3, sx, sy, co = _creep_cell_weighted(pk, _creep_header(pk), a / b,
+                                                                 ux, uy, w)
             muN = mu * N
             fys = side * sy * muN
             rec = (p, t0, t1, t2, t3, sx * muN, fys, fys * math.sqrt(a * b), co)

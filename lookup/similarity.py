@@ -52,8 +52,8 @@ import math
 
 import numba
 
-__all__ = ["flexibilities", "reduced_creepages", "creep_coordinates", "creep_from_coordinates",
-           "SLIDING_MAGNITUDE"]
+__all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages", "creep_coordinates",
+           "weighted_coordinates", "creep_from_coordinates", "SLIDING_MAGNITUDE"]
 
 
 @numba.njit(cache=True)
@@ -102,6 +102,37 @@ SLIDING_MAGNITUDE = 1e12
 
 
 @numba.njit(cache=True)
+def hertz_reduced_creepages(
+    a: float,
+    b: float,
+    N: float,
+    mu: float,
+    G: float,
+    c11: float,
+    c22: float,
+    c23: float,
+    xi: float,
+    eta: float,
+    phi: float,
+) -> tuple[float, float, float]:
+    """Reduced creepages ``(ux, uy, w)`` of a Hertzian contact, as the creep table takes them.
+
+    :func:`reduced_creepages` with the :func:`flexibilities` and ``p0 = 3 N / (2 pi a b)``,
+    and the spin weighted, ``w = uphi sqrt(a/b)`` (:func:`weighted_coordinates`); the algebra
+    leaves one division (the runtime's hot path; the sqrt(a/b) of L3 and of the weight cancel):
+
+        ux = pi G a b c11 xi / (4 mu N),   uy = pi G a b c22 eta / (4 mu N),
+        w  = 8 G a b^2 c23 phi / (3 mu N).
+
+    ``a, b`` (m), ``N`` normal load (N, > 0), ``mu`` (-, > 0), ``G`` (Pa), ``c_ij`` (-),
+    ``xi, eta`` (-), ``phi`` (1/m).
+    """
+    k = G * a * b / (mu * N)
+    return (0.25 * math.pi * c11 * k) * xi, (0.25 * math.pi * c22 * k) * eta, \
+        (8.0 / 3.0 * c23 * b * k) * phi
+
+
+@numba.njit(cache=True)
 def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: float):
     """Creep-table coordinates of reduced creepages at ellipse ratio a/b (module docstring).
 
@@ -109,25 +140,32 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: flo
     table's, ``fy`` and ``mz`` are ``sign_y`` times. Infinite components give ``s = 1`` and
     enter the ratios with weight 1 each (finite ones with 0): equal rates of divergence.
     """
-    if math.isinf(ux) or math.isinf(uy) or math.isinf(uphi):
+    if not (math.isinf(ux) or math.isinf(uy) or math.isinf(uphi)):
+        uphi *= math.sqrt(a_over_b)
+    return weighted_coordinates(ux, uy, uphi, c)
+
+
+@numba.njit(cache=True)
+def weighted_coordinates(ux: float, uy: float, w: float, c: float):
+    """:func:`creep_coordinates` of reduced creepages whose spin is already weighted,
+    ``w = uphi sqrt(a/b)`` (the weight is positive, so it commutes with the folding)."""
+    if math.isinf(ux) or math.isinf(uy) or math.isinf(w):
         ux = math.copysign(1.0, ux) if math.isinf(ux) else 0.0
         uy = math.copysign(1.0, uy) if math.isinf(uy) else 0.0
-        uphi = math.copysign(1.0, uphi) if math.isinf(uphi) else 0.0
+        w = math.copysign(1.0, w) if math.isinf(w) else 0.0
         infinite = True
     else:
         infinite = False
     # products by +-1 rather than branches: random signs mispredict half the time
     sign_x = -1.0 if ux < 0.0 else 1.0
-    ux, uy, uphi = ux * sign_x, uy * sign_x, uphi * sign_x
+    ux, uy, w = ux * sign_x, uy * sign_x, w * sign_x
     flip_y = -1.0 if uy < 0.0 else 1.0
-    uy, uphi = uy * flip_y, uphi * flip_y
+    uy, w = uy * flip_y, w * flip_y
     sign_y = sign_x * flip_y
-    if not infinite:
-        uphi *= math.sqrt(a_over_b)
     lin = ux + uy
-    m = lin + abs(uphi)
+    m = lin + abs(w)
     t = uy / lin if lin > 0.0 else 0.0
-    sigma = uphi / m if m > 0.0 else 0.0
+    sigma = w / m if m > 0.0 else 0.0
     s = 1.0 if infinite else m / (m + c)
     return s, t, sigma, sign_x, sign_y
 

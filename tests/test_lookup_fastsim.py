@@ -76,3 +76,21 @@ def test_forces_equal_dimensional_fastsim_at_a_creep_node(table):
         direct = fastsim(a, b, xi, eta, phi, N, mu, G, c11, c22, c23, nx=NX, ny=NY)
         np.testing.assert_allclose([res["Fx"][0], res["Fy"][0], res["Mz"][0]], direct[:3],
                                    rtol=1e-9, atol=1e-9 * N)
+
+
+def test_hertz_reduced_creepages_equal_the_flexibility_route():
+    """The runtime's one-division form equals reduced_creepages with the flexibilities and
+    p0 = 3N/(2 pi a b), the spin weighted by sqrt(a/b), over slender and wide ellipses."""
+    from lookup.similarity import hertz_reduced_creepages
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a, b = rng.uniform(1e-3, 1e-2, 2) * np.array([1.0, rng.choice([0.05, 1.0, 20.0])])
+        N, mu = rng.uniform(1e3, 2e5), rng.uniform(0.05, 0.6)
+        c = rng.uniform(1.0, 10.0, 3)
+        xi, eta, phi = rng.normal(0.0, 1e-3, 3)
+        L = flexibilities(a, b, G, *c)
+        want = reduced_creepages(a, b, 1.5 * N / (np.pi * a * b), mu, *L, xi, eta, phi)
+        got = hertz_reduced_creepages(a, b, N, mu, G, *c, xi, eta, phi)
+        np.testing.assert_allclose(got, [want[0], want[1], want[2] * np.sqrt(a / b)],
+                                   rtol=1e-13)
