@@ -506,8 +506,9 @@ def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
 
 
 @numba.njit(cache=True, inline="always")
-def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
-    """`geometry_point` for the first ``nf`` fields."""
+def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, fill, out, valid):
+    """`geometry_point` for the first ``nf`` fields; the rows of invalid slots are set to NaN
+    when ``fill``, else left as they are (the forces path reads valid rows only)."""
     i0, i1, i2, t0, t1, t2, outside, mask = _pose_cell(pk, ty, roll, yaw, right)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
     blank = outside and nan_outside
@@ -524,8 +525,9 @@ def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, out, valid):
             if wv > best_w:
                 best_w = wv
                 best = s
-        for f in range(nf):
-            out[s, f] = math.nan
+        if fill:
+            for f in range(nf):
+                out[s, f] = math.nan
     if bits == 0 and best >= 0:
         w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, best)
         bits = 1 << best
@@ -545,7 +547,7 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
     although some corner holds a contact (a contact that changes slot inside the cell, at a
     jump), the slot with the largest weight is used: a pose never loses all its contacts.
     """
-    return _geometry(borrow(pk), ty, roll, yaw, right, nan_outside, NFIELD, out, valid)
+    return _geometry(borrow(pk), ty, roll, yaw, right, nan_outside, NFIELD, True, out, valid)
 
 
 @numba.njit(cache=True)
@@ -730,15 +732,17 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     ``xi, eta`` (-) and ``phi`` (1/m): creepages per slot (nslot,), in each contact's frame;
     ``mu`` (nslot,) friction coefficients; ``load``: total normal load N (N) shared by the
     multi-Hertzian rule, or the common approach delta (m) when ``load_is_approach``.
-    Work arrays: ``geo`` (nslot, NFIELD) (its first `lookup.format.FORCES_NFIELD` columns hold
-    the pose's fields on return, the others are not touched), ``valid`` (nslot) bool.
+    Work arrays: ``geo`` (nslot, NFIELD) (on return, the first `lookup.format.FORCES_NFIELD`
+    columns of the valid slots' rows hold the pose's fields; nothing else is written),
+    ``valid`` (nslot) bool.
     Outputs: ``out`` (nslot, NFORCE) columns `FORCE_FIELDS` (NaN for invalid slots, zeros for
     valid slots not in contact), ``res`` (NRESULTANT,) `RESULTANT_FIELDS`, ``creep_outside``
     (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
     Returns ``outside`` (pose).
     """
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
-    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, geo, valid)
+    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, False, geo,
+                        valid)
     delta = _approach(geo, valid, load, load_is_approach)
     side = -1.0 if right else 1.0
     d0, d1, d2 = _creep_strides(pk)
@@ -796,7 +800,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
             r = k & (_RING - 1)
             v = valid[k]
             outside[k] = _geometry(pk, ty[k], roll[k], yaw[k], right, nan_outside,
-                                   FORCES_NFIELD, geo, v)
+                                   FORCES_NFIELD, False, geo, v)
             delta[r] = _approach(geo, v, load[k], load_is_approach)
             for s in range(nslot):
                 rec[r, s, 4] = 0.0
