@@ -9,8 +9,8 @@ kernel takes out of a tuple, which cost more than the interpolation itself (with
 serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
 
     pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
-    pose values [ty, roll, yaw, slot, field]   fields `lookup.format.POSE_FIELD_NAMES`
-    pose valid  [ty, roll, yaw, slot]           1.0 where the slot holds a contact
+    pose records [ty, roll, yaw, slot, 1 + field]   word 0: valid flag, 1.0 where the slot
+                                    holds a contact; words 1..: `lookup.format.POSE_FIELD_NAMES`
     cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
     creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
     creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain
@@ -82,12 +82,12 @@ _NEWTON_MAXITER = 100
 
 # -- the packed table ----------------------------------------------------------------------------
 #: Version of the packed layout (header word 0); `lookup.cabi` checks it.
-PACK_VERSION = 1
+PACK_VERSION = 2
 #: Header words (float64 each; counts and offsets are exact integers).
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
 H_INVH = 12  # 7 words: 1/step of ty, roll, yaw, ln(a/b), s, t, sigma (0: not uniform)
-H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets
+H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets (H_V = H_P + 1)
 H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets
 H_LENGTH = 30  # total length of the packed array
 HEADER = 32
@@ -147,9 +147,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         raise ValueError(f"creep F {np.shape(F)}, axes give {(nab, ns, nt, nsig, 3)}")
     if ns < 2 or nt < 2 or nsig < 2:
         raise ValueError("the creep axes s, t, sigma need two nodes at least")
-    parts = [*axes[:3], values, np.asarray(valid, dtype=bool).astype(np.float64),
-             cell_masks(valid), *axes[3:], np.asarray(F, dtype=np.float64)]
-    keys = [H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
+    flags = np.asarray(valid, dtype=bool).astype(np.float64)[..., None]
+    records = np.concatenate([flags, values], axis=-1)  # a slot's flag and fields: one read
+    parts = [*axes[:3], records, cell_masks(valid), *axes[3:], np.asarray(F, dtype=np.float64)]
+    keys = [H_TY, H_ROLL, H_YAW, H_V, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
                                                                     nyaw, nslot, NFIELD)
@@ -159,6 +160,7 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     for key, part in zip(keys, parts, strict=True):
         head[key] = off
         off += part.size
+    head[H_P] = head[H_V] + 1
     head[H_LENGTH] = off
     out = np.concatenate([head] + [p.ravel() for p in parts])
     out.setflags(write=False)
@@ -166,24 +168,28 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
 
 
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
-    """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``)."""
+    """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``;
+    ``values`` and ``valid`` are strided views of the pose records)."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
                                    ("sigma", H_NSIGMA))}
     p3 = (n["ty"], n["roll"], n["yaw"])
     shapes = {
         "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
-        "values": p3 + (n["slot"], NFIELD), "valid": p3 + (n["slot"],),
+        "records": p3 + (n["slot"], 1 + NFIELD),
         "cells": tuple(max(m - 1, 1) for m in p3),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
         "F": (n["ab"], n["s"], n["t"], n["sigma"], 3),
     }  # fmt: skip
-    heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, values=H_P, valid=H_V, cells=H_CELLS,
+    heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records=H_V, cells=H_CELLS,
                  log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F=H_F)
     out = {}
     for name, shape in shapes.items():
         off = int(pk[heads[name]])
         out[name] = pk[off:off + int(np.prod(shape))].reshape(shape)
+    records = out.pop("records")
+    out["valid"] = records[..., 0]
+    out["values"] = records[..., 1:]
     return out
 
 
@@ -457,17 +463,17 @@ def _pose_steps(pk, i0, i1, i2):
 def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
     """Trilinear weights of slot ``s`` at the 8 corners, zero where the slot holds no contact:
     (weights, node indices, first valid node or -1, total weight of the valid corners)."""
-    nslot = int(pk[H_NSLOT])
-    oV = int(pk[H_V]) + s
+    rec = int(pk[H_NSLOT]) * (1 + NFIELD)  # node stride
+    oV = int(pk[H_V]) + s * (1 + NFIELD)
     u0 = 1.0 - t0
     u1 = 1.0 - t1
     u2 = 1.0 - t2
     j = (node, node + s0, node + s1, node + s0 + s1,
          node + s2, node + s0 + s2, node + s1 + s2, node + s0 + s1 + s2)
-    v = (load(pk, oV + j[0] * nslot) != 0.0, load(pk, oV + j[1] * nslot) != 0.0,
-         load(pk, oV + j[2] * nslot) != 0.0, load(pk, oV + j[3] * nslot) != 0.0,
-         load(pk, oV + j[4] * nslot) != 0.0, load(pk, oV + j[5] * nslot) != 0.0,
-         load(pk, oV + j[6] * nslot) != 0.0, load(pk, oV + j[7] * nslot) != 0.0)
+    v = (load(pk, oV + j[0] * rec) != 0.0, load(pk, oV + j[1] * rec) != 0.0,
+         load(pk, oV + j[2] * rec) != 0.0, load(pk, oV + j[3] * rec) != 0.0,
+         load(pk, oV + j[4] * rec) != 0.0, load(pk, oV + j[5] * rec) != 0.0,
+         load(pk, oV + j[6] * rec) != 0.0, load(pk, oV + j[7] * rec) != 0.0)
     w = (u0 * u1 * u2 if v[0] else 0.0, t0 * u1 * u2 if v[1] else 0.0,
          u0 * t1 * u2 if v[2] else 0.0, t0 * t1 * u2 if v[3] else 0.0,
          u0 * u1 * t2 if v[4] else 0.0, t0 * u1 * t2 if v[5] else 0.0,
@@ -485,8 +491,8 @@ def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
 def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
     """The first ``nf`` fields of slot ``s``: sum of w P over the corners / wv into out[s]
     (corners without the slot read node ``ref`` with weight 0: no NaN enters)."""
-    step = int(pk[H_NSLOT]) * NFIELD
-    o = int(pk[H_P]) + s * NFIELD
+    step = int(pk[H_NSLOT]) * (1 + NFIELD)
+    o = int(pk[H_P]) + s * (1 + NFIELD)
     q0 = o + (j[0] if v[0] else ref) * step
     q1 = o + (j[1] if v[1] else ref) * step
     q2 = o + (j[2] if v[2] else ref) * step
