@@ -389,6 +389,9 @@ def creep_point(pk, a_over_b, ux, uy, uphi):
 #: table lines (measured on the default table: 2 already hides most of the latency).
 _AHEAD = 8
 _RING = 16  # > _AHEAD, a power of two
+#: `forces_kernel` prefetches the cell mask of pose k + 2 _POSE_AHEAD, the records of the slots
+#: in the mask of pose k + _POSE_AHEAD, and evaluates pose k.
+_POSE_AHEAD = 2
 
 
 @numba.njit(cache=True)
@@ -431,9 +434,8 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
 
 
 @numba.njit(cache=True, inline="always")
-def _pose_cell(pk, ty, roll, yaw, right):
-    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, mask) with ``mask`` the bits of the
-    slots valid at one of the cell's corners."""
+def _pose_locate(pk, ty, roll, yaw, right):
+    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, c) with ``c`` the flat cell index."""
     if right:
         ty, roll, yaw = -ty, -roll, -yaw
     nty = int(pk[H_NTY])
@@ -443,8 +445,52 @@ def _pose_cell(pk, ty, roll, yaw, right):
     i1, t1, o1 = locate(pk, int(pk[H_ROLL]), nroll, pk[H_INVH + 1], roll)
     i2, t2, o2 = locate(pk, int(pk[H_YAW]), nyaw, pk[H_INVH + 2], yaw)
     c = (i0 * max(nroll - 1, 1) + i1) * max(nyaw - 1, 1) + i2
-    mask = int(load(pk, int(pk[H_CELLS]) + c))
-    return i0, i1, i2, t0, t1, t2, o0 or o1 or o2, mask
+    return i0, i1, i2, t0, t1, t2, o0 or o1 or o2, c
+
+
+@numba.njit(cache=True, inline="always")
+def _pose_cell(pk, ty, roll, yaw, right):
+    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, mask) with ``mask`` the bits of the
+    slots valid at one of the cell's corners."""
+    i0, i1, i2, t0, t1, t2, outside, c = _pose_locate(pk, ty, roll, yaw, right)
+    return i0, i1, i2, t0, t1, t2, outside, int(load(pk, int(pk[H_CELLS]) + c))
+
+
+@numba.njit(cache=True, inline="always")
+def _pose_prefetch_mask(pk, ty, roll, yaw, right):
+    """Prefetch the cell mask of a pose (the first thing `_geometry` reads)."""
+    c = _pose_locate(pk, ty, roll, yaw, right)[7]
+    prefetch(pk, int(pk[H_CELLS]) + c)
+
+
+@numba.njit(cache=True, inline="always")
+def _pose_prefetch_records(pk, ty, roll, yaw, right, nf):
+    """Prefetch the valid flag and first ``nf`` fields at the 8 corners of the slots in the
+    pose's cell mask (read from the cache after `_pose_prefetch_mask`)."""
+    i0, i1, i2, _, _, _, _, mask = _pose_cell(pk, ty, roll, yaw, right)
+    node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
+    step = int(pk[H_NSLOT]) * (1 + NFIELD)
+    q = int(pk[H_V]) + node * step
+    d0 = s0 * step
+    d1 = s1 * step
+    d2 = s2 * step
+    for s in range(int(pk[H_NSLOT])):
+        if (mask >> s) & 1:
+            p = q + s * (1 + NFIELD)
+            for r in range(2):
+                _prefetch_span(pk, p, nf)
+                _prefetch_span(pk, p + d0, nf)
+                _prefetch_span(pk, p + d1, nf)
+                _prefetch_span(pk, p + d0 + d1, nf)
+                p += d2
+
+
+@numba.njit(cache=True, inline="always")
+def _prefetch_span(pk, p, m):
+    """Prefetch the lines of pk[p:p + m + 1] (a line is 8 words)."""
+    for e in range(0, m, 8):
+        prefetch(pk, p + e)
+    prefetch(pk, p + m)
 
 
 @numba.njit(cache=True, inline="always")
@@ -561,9 +607,17 @@ def geometry_kernel(pk, ty, roll, yaw, right, nan_outside, out, valid, outside):
     """Batch `geometry_point`: poses (n,), ``out`` (n, nslot, NFIELD), ``valid`` (n, nslot)."""
     pk = borrow(pk)
     out, valid = borrow(out), borrow(valid)
-    for k in range(ty.shape[0]):
-        outside[k] = geometry_point(pk, ty[k], roll[k], yaw[k], right, nan_outside, out[k],
-                                    valid[k])
+    n = ty.shape[0]
+    for i in range(n + 2 * _POSE_AHEAD):  # prefetched as in `forces_kernel`
+        if i < n:
+            _pose_prefetch_mask(pk, ty[i], roll[i], yaw[i], right)
+        i1 = i - _POSE_AHEAD
+        if 0 <= i1 < n:
+            _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, NFIELD)
+        k = i - 2 * _POSE_AHEAD
+        if k >= 0:
+            outside[k] = geometry_point(pk, ty[k], roll[k], yaw[k], right, nan_outside, out[k],
+                                        valid[k])
 
 
 @numba.njit(cache=True, inline="always")
@@ -774,10 +828,13 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     ``out`` (n, nslot, NFORCE), ``res`` (n, NRESULTANT), ``valid`` (n, nslot),
     ``outside`` (n,) and ``creep_outside`` (n, nslot) bool.
 
-    Same arithmetic as `forces_point` (bit for bit), in a two-stage pipeline: pose k + _AHEAD
-    goes through geometry, load sharing and Hertz, and the creep-table lines of its contacts
-    are prefetched; pose k gets its creep forces and resultant. (Prefetching the pose lines one
-    stage earlier was measured too: it cost more than it saved, 565 vs 520 ns per pose.)
+    Same arithmetic as `forces_point` (bit for bit), software-pipelined: the cell mask of pose
+    k + 2 _POSE_AHEAD + _AHEAD is prefetched, then the records of the slots in the mask of pose
+    k + _POSE_AHEAD + _AHEAD; pose k + _AHEAD goes through geometry, load sharing and Hertz,
+    and the creep-table lines of its contacts are prefetched; pose k gets its creep forces and
+    resultant. (With the slot's flag and fields in one record and the prefetch guided by the
+    mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
+    separate flag and field arrays cost more than it saved.)
     """
     nslot = int(pk[H_NSLOT])
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
@@ -801,8 +858,14 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
     d0, d1, d2 = _creep_strides(pk)
     side = -1.0 if right else 1.0
     n = ty.shape[0]
-    for k in range(n + _AHEAD):
-        if k < n:
+    for i in range(n + 2 * _POSE_AHEAD + _AHEAD):
+        if i < n:
+            _pose_prefetch_mask(pk, ty[i], roll[i], yaw[i], right)
+        i1 = i - _POSE_AHEAD
+        if 0 <= i1 < n:
+            _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, FORCES_NFIELD)
+        k = i - 2 * _POSE_AHEAD
+        if 0 <= k < n:
             r = k & (_RING - 1)
             v = valid[k]
             outside[k] = _geometry(pk, ty[k], roll[k], yaw[k], right, nan_outside,
