@@ -1,4 +1,4 @@
-"""Three LLVM-level helpers numba lacks, used by the `lookup.kernels` hot paths.
+"""LLVM-level helpers numba lacks, used by the `lookup.kernels` hot paths.
 
 ``borrow(a)``: a view of a C-contiguous array (any shape and dtype) without a reference count;
 other layouts pass through unchanged. numba increments and decrements (atomically, through a
@@ -17,6 +17,11 @@ compare and a conditional move per read, which numba emits for every signed inde
 prove non-negative). The kernels compute their flat indices from located cells, which are
 never negative; no bounds check either way (numba has none by default). Measured on the creep
 lookup (48 table reads per query): 44 -> 35 ns per query in cache, 65-80 -> 50-60 ns random.
+
+``blend_rows(src, q, w, scale, dst, s, nf)``: the trilinear combination of 8 pose records into
+row ``s`` of ``dst``, four fields per instruction (`blend4`: explicit <4 x double> loads,
+products and the same summation tree as the scalar code, so the same bits; numba's own
+vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
 """
 
 import numba
@@ -24,7 +29,7 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["borrow", "load", "prefetch"]
+__all__ = ["blend_rows", "borrow", "load", "prefetch"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -96,3 +101,89 @@ def _borrow(a):
         return numba.carray(_address_as_pointer(a.ctypes.data), a.shape, dtype=dtype)
 
     return impl
+
+
+_LANES = 4
+
+
+@intrinsic
+def blend4(typingctx, src, q, f, w, scale, dst, o):
+    """``dst.flat[o:o + 4] = scale * sum_c w[c] src.flat[q[c] + f:q[c] + f + 4]`` over the 8
+    corners c, summed as the tree ((0 + 1) + (2 + 3)) + ((4 + 5) + (6 + 7)): per lane the same
+    operations, in the same order, as the scalar expression, so the same bits, four fields at a
+    time (C-contiguous float64 arrays, int offsets, 8-tuples ``q`` of ints and ``w`` of floats).
+    """
+    f64 = numba.types.float64
+    if not (isinstance(src, numba.types.Array) and isinstance(dst, numba.types.Array)
+            and src.dtype == f64 and dst.dtype == f64
+            and isinstance(q, numba.types.UniTuple) and q.count == 8
+            and isinstance(w, numba.types.UniTuple) and w.count == 8):
+        return None
+    sig = numba.types.void(src, q, f, w, scale, dst, o)
+
+    def codegen(context, builder, signature, args):
+        src_t, q_t, f_t, w_t, scale_t, dst_t, o_t = signature.args
+        a_src = context.make_array(src_t)(context, builder, args[0])
+        a_dst = context.make_array(dst_t)(context, builder, args[5])
+        dbl = ir.DoubleType()
+        vec = ir.VectorType(dbl, _LANES)
+        zeros = ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES)
+        undef = ir.Constant(vec, ir.Undefined)
+
+        def splat(x):
+            return builder.shuffle_vector(builder.insert_element(undef, x, _I32(0)), undef, zeros)
+
+        fi = context.cast(builder, args[2], f_t, numba.types.intp)
+        terms = []
+        for c in range(8):
+            qc = context.cast(builder, builder.extract_value(args[1], c), q_t.dtype,
+                              numba.types.intp)
+            ptr = builder.gep(a_src.data, [builder.add(qc, fi)], inbounds=True)
+            v = builder.load(builder.bitcast(ptr, vec.as_pointer()), align=8)
+            wc = context.cast(builder, builder.extract_value(args[3], c), w_t.dtype, f64)
+            terms.append(builder.fmul(splat(wc), v))
+        t = terms
+        total = builder.fadd(builder.fadd(builder.fadd(t[0], t[1]), builder.fadd(t[2], t[3])),
+                             builder.fadd(builder.fadd(t[4], t[5]), builder.fadd(t[6], t[7])))
+        s = context.cast(builder, args[4], scale_t, f64)
+        oi = context.cast(builder, args[6], o_t, numba.types.intp)
+        ptr = builder.gep(a_dst.data, [oi], inbounds=True)
+        builder.store(builder.fmul(total, splat(s)), builder.bitcast(ptr, vec.as_pointer()),
+                      align=8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+def blend_rows(src, q, w, scale, dst, s, nf):
+    """``dst[s, f] = scale * sum_c w[c] src.flat[q[c] + f]`` for f < nf: the trilinear
+    combination of 8 records (`blend4`, four fields at a time, on a C-contiguous ``dst``; the
+    same bits as the scalar loop, which other layouts take)."""
+    for f in range(nf):
+        dst[s, f] = _tree(src, q, w, f) * scale
+
+
+@numba.njit(inline="always")
+def _tree(src, q, w, f):
+    return (((w[0] * src[q[0] + f] + w[1] * src[q[1] + f])
+             + (w[2] * src[q[2] + f] + w[3] * src[q[3] + f]))
+            + ((w[4] * src[q[4] + f] + w[5] * src[q[5] + f])
+               + (w[6] * src[q[6] + f] + w[7] * src[q[7] + f])))
+
+
+@overload(blend_rows, inline="always")
+def _blend_rows(src, q, w, scale, dst, s, nf):
+    if isinstance(dst, numba.types.Array) and dst.layout == "C" and src.layout == "C":
+        def impl(src, q, w, scale, dst, s, nf):
+            row = s * dst.shape[1]
+            nv = nf // _LANES
+            for k in range(nv):
+                blend4(src, q, k * _LANES, w, scale, dst, row + k * _LANES)
+            for f in range(nv * _LANES, nf):
+                dst[s, f] = _tree(src, q, w, f) * scale
+        return impl
+
+    def scalar(src, q, w, scale, dst, s, nf):
+        for f in range(nf):
+            dst[s, f] = _tree(src, q, w, f) * scale
+    return scalar

@@ -49,7 +49,7 @@ import numba
 import numpy as np
 
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
-from lookup.intrinsics import borrow, load, prefetch
+from lookup.intrinsics import blend_rows, borrow, load, prefetch
 from lookup.similarity import creep_coordinates, hertz_reduced_creepages, weighted_coordinates
 
 NFIELD = len(POSE_FIELD_INDEX)
@@ -65,6 +65,7 @@ _C11 = POSE_FIELD_INDEX["c11"]
 _C22 = POSE_FIELD_INDEX["c22"]
 _C23 = POSE_FIELD_INDEX["c23"]
 assert max(_GAP, _GAMMA, _YC, _ZC, _XC, _A1, _B1, _K, _C11, _C22, _C23) < FORCES_NFIELD
+_NF_FORCES = -(-FORCES_NFIELD // 4) * 4  # fields forces interpolate: whole groups of 4 (12)
 
 #: Per-contact output columns of `forces_point` (SI; forces of the rail on the wheel, in the
 #: contact frame; ``penetration`` = common approach minus the slot's gap, m).
@@ -477,7 +478,7 @@ def _pose_prefetch_records(pk, ty, roll, yaw, right, nf):
     for s in range(int(pk[H_NSLOT])):
         if (mask >> s) & 1:
             p = q + s * (1 + NFIELD)
-            for r in range(2):
+            for _ in range(2):  # the two yaw layers
                 _prefetch_span(pk, p, nf)
                 _prefetch_span(pk, p + d0, nf)
                 _prefetch_span(pk, p + d1, nf)
@@ -547,12 +548,7 @@ def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
     q5 = o + (j[5] if v[5] else ref) * step
     q6 = o + (j[6] if v[6] else ref) * step
     q7 = o + (j[7] if v[7] else ref) * step
-    inv = 1.0 / wv
-    for f in range(nf):
-        out[s, f] = (((w[0] * load(pk, q0 + f) + w[1] * load(pk, q1 + f))
-                      + (w[2] * load(pk, q2 + f) + w[3] * load(pk, q3 + f)))
-                     + ((w[4] * load(pk, q4 + f) + w[5] * load(pk, q5 + f))
-                        + (w[6] * load(pk, q6 + f) + w[7] * load(pk, q7 + f)))) * inv
+    blend_rows(pk, (q0, q1, q2, q3, q4, q5, q6, q7), w, 1.0 / wv, out, s, nf)
     if right:
         out[s, _YC] = -out[s, _YC]
 
@@ -793,15 +789,15 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     ``mu`` (nslot,) friction coefficients; ``load``: total normal load N (N) shared by the
     multi-Hertzian rule, or the common approach delta (m) when ``load_is_approach``.
     Work arrays: ``geo`` (nslot, NFIELD) (on return, the first `lookup.format.FORCES_NFIELD`
-    columns of the valid slots' rows hold the pose's fields; nothing else is written),
-    ``valid`` (nslot) bool.
+    columns of the valid slots' rows hold the pose's fields; only the first 12 columns of
+    those rows are written), ``valid`` (nslot) bool.
     Outputs: ``out`` (nslot, NFORCE) columns `FORCE_FIELDS` (NaN for invalid slots, zeros for
     valid slots not in contact), ``res`` (NRESULTANT,) `RESULTANT_FIELDS`, ``creep_outside``
     (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
     Returns ``outside`` (pose).
     """
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
-    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, FORCES_NFIELD, False, geo,
+    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, _NF_FORCES, False, geo,
                         valid)
     delta = _approach(geo, valid, load, load_is_approach)
     side = -1.0 if right else 1.0
@@ -863,13 +859,13 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
             _pose_prefetch_mask(pk, ty[i], roll[i], yaw[i], right)
         i1 = i - _POSE_AHEAD
         if 0 <= i1 < n:
-            _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, FORCES_NFIELD)
+            _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, _NF_FORCES)
         k = i - 2 * _POSE_AHEAD
         if 0 <= k < n:
             r = k & (_RING - 1)
             v = valid[k]
             outside[k] = _geometry(pk, ty[k], roll[k], yaw[k], right, nan_outside,
-                                   FORCES_NFIELD, False, geo, v)
+                                   _NF_FORCES, False, geo, v)
             delta[r] = _approach(geo, v, load[k], load_is_approach)
             for s in range(nslot):
                 rec[r, s, 4] = 0.0

@@ -91,8 +91,8 @@ typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, doub
  * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal
  * load (N, multi-Hertzian sharing) or, with load_is_approach != 0, the common approach
  * (m). geo [nslot][LOOKUP_NFIELD]: work (the first LOOKUP_FORCES_NFIELD columns of the
- * valid slots' rows return the pose's fields; nothing else is written). Outputs:
- * valid [nslot];
+ * valid slots' rows return the pose's fields; only the first 12 columns of those rows
+ * are written). Outputs: valid [nslot];
  * out [nslot][LOOKUP_NFORCE] (rail on wheel, contact frame; NaN in invalid slots, zeros
  * in a valid slot not in contact); res [LOOKUP_NRESULTANT] (track-frame resultant,
  * N_total, approach; NaN if no slot is valid); creep_outside [nslot]: a loaded contact's

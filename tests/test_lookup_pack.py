@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lookup import kernels
-from lookup.intrinsics import borrow
+from lookup.intrinsics import blend_rows, borrow
 
 
 def _parts(rng, shape=(5, 4, 1), nslot=3):
@@ -60,3 +60,29 @@ def test_borrow_views_contiguous_arrays_and_passes_others():
     assert _through_borrow(a) == 16.0 and a[0] == 1.0
     strided = np.arange(12.0)[::2]  # not C-contiguous: returned as it is
     assert _through_borrow(strided) == 31.0 and strided[0] == 1.0
+
+
+@numba.njit
+def _blend(src, q, w, scale, dst, s, nf):
+    blend_rows(src, (q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]),
+               (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), scale, dst, s, nf)
+
+
+@pytest.mark.parametrize("nf", [1, 4, 11, 12, 19])
+def test_blend_rows_gives_the_bits_of_the_scalar_tree(nf):
+    """The 4-wide blend (C-contiguous rows) and the scalar loop (strided rows) both equal the
+    scalar tree ((w0 p0 + w1 p1) + (w2 p2 + w3 p3)) + ((w4 p4 + ...)) times scale, bit for bit;
+    fields beyond nf are not written."""
+    rng = np.random.default_rng(4)
+    src = rng.normal(size=400)
+    q = rng.integers(0, 400 - 19, 8)
+    w = rng.random(8)
+    scale = 1.0 / w.sum()
+    want = np.zeros(nf)
+    for f in range(nf):
+        p = src[q + f] * w
+        want[f] = (((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7]))) * scale
+    for dst in (np.full((3, 19), 7.0), np.full((3, 38), 7.0)[:, ::2]):
+        _blend(src, q, w, scale, dst, 1, nf)
+        np.testing.assert_array_equal(dst[1, :nf], want)
+        assert (dst[1, nf:] == 7.0).all() and (dst[[0, 2]] == 7.0).all()
