@@ -22,6 +22,9 @@ lookup (48 table reads per query): 44 -> 35 ns per query in cache, 65-80 -> 50-6
 row ``s`` of ``dst``, four fields per instruction (`blend4`: explicit <4 x double> loads,
 products and the same summation tree as the scalar code, so the same bits; numba's own
 vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
+
+``blend_pairs(src, q, w, t)``: the creep table's 8 corner groups interpolated along sigma and
+combined, its 3 outputs in one <4 x double> (creep lookup in cache 35 -> 28 ns per query).
 """
 
 import numba
@@ -29,7 +32,7 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["blend_rows", "borrow", "load", "prefetch"]
+__all__ = ["blend_pairs", "blend_rows", "borrow", "load", "prefetch"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -187,3 +190,54 @@ def _blend_rows(src, q, w, scale, dst, s, nf):
         for f in range(nf):
             dst[s, f] = _tree(src, q, w, f) * scale
     return scalar
+
+
+@intrinsic
+def blend_pairs(typingctx, src, q, w, t):
+    """``sum_c w[c] ((1 - t) src.flat[q[c] + i] + t src.flat[q[c] + 3 + i])`` for i = 0, 1, 2,
+    as a 3-tuple: the creep table's 8 corner groups (two neighbouring sigma nodes of 3 outputs
+    each) interpolated along sigma and combined, in <4 x double> lanes (the fourth lane reads
+    one word past each group, so ``src`` needs one readable word after its last group).
+    Summed as the tree ((0 + 1) + (2 + 3)) + ((4 + 5) + (6 + 7)).
+    """
+    f64 = numba.types.float64
+    if not (isinstance(src, numba.types.Array) and src.dtype == f64 and src.layout == "C"
+            and isinstance(q, numba.types.UniTuple) and q.count == 8
+            and isinstance(w, numba.types.UniTuple) and w.count == 8):
+        return None
+    ret = numba.types.UniTuple(f64, 3)
+    sig = ret(src, q, w, t)
+
+    def codegen(context, builder, signature, args):
+        src_t, q_t, w_t, t_t = signature.args
+        a_src = context.make_array(src_t)(context, builder, args[0])
+        vec = ir.VectorType(ir.DoubleType(), _LANES)
+        zeros = ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES)
+        undef = ir.Constant(vec, ir.Undefined)
+
+        def splat(x):
+            return builder.shuffle_vector(builder.insert_element(undef, x, _I32(0)), undef, zeros)
+
+        def vload(index):
+            ptr = builder.gep(a_src.data, [index], inbounds=True)
+            return builder.load(builder.bitcast(ptr, vec.as_pointer()), align=8)
+
+        tt = context.cast(builder, args[3], t_t, f64)
+        hi = splat(tt)
+        lo = splat(builder.fsub(ir.Constant(ir.DoubleType(), 1.0), tt))
+        three = ir.Constant(ir.IntType(64), 3)
+        terms = []
+        for c in range(8):
+            qc = context.cast(builder, builder.extract_value(args[1], c), q_t.dtype,
+                              numba.types.intp)
+            g = builder.fadd(builder.fmul(lo, vload(qc)),
+                             builder.fmul(hi, vload(builder.add(qc, three))))
+            wc = context.cast(builder, builder.extract_value(args[2], c), w_t.dtype, f64)
+            terms.append(builder.fmul(splat(wc), g))
+        x = terms
+        total = builder.fadd(builder.fadd(builder.fadd(x[0], x[1]), builder.fadd(x[2], x[3])),
+                             builder.fadd(builder.fadd(x[4], x[5]), builder.fadd(x[6], x[7])))
+        lanes = [builder.extract_element(total, _I32(i)) for i in range(3)]
+        return context.make_tuple(builder, ret, lanes)
+
+    return sig, codegen

@@ -14,6 +14,7 @@ serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
     cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
     creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
     creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain
+    one zero word                   (the creep interpolation reads 4 words per 3)
 
 They assume clean input (the `lookup.table.Table` methods validate). They are callable from a
 user's own ``@njit`` code (see examples/numba_loop.py). Field columns: `lookup.format`
@@ -49,7 +50,7 @@ import numba
 import numpy as np
 
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
-from lookup.intrinsics import blend_rows, borrow, load, prefetch
+from lookup.intrinsics import blend_pairs, blend_rows, borrow, load, prefetch
 from lookup.similarity import creep_coordinates, hertz_reduced_creepages, weighted_coordinates
 
 NFIELD = len(POSE_FIELD_INDEX)
@@ -162,8 +163,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         head[key] = off
         off += part.size
     head[H_P] = head[H_V] + 1
-    head[H_LENGTH] = off
-    out = np.concatenate([head] + [p.ravel() for p in parts])
+    head[H_LENGTH] = off + 1  # a zero word closes the block (`_creep_interp` reads past F)
+    out = np.concatenate([head] + [p.ravel() for p in parts] + [np.zeros(1)])
     out.setflags(write=False)
     return out
 
@@ -318,23 +319,13 @@ def _creep_strides(pk):
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_corner(pk, p, w, t3, fx, fy, mz):
-    """Add the corner group at flat index ``p`` with weight ``w``: sigma nodes p and p + 3
-    weighted w (1 - t3) and w t3 (exactly w and 0 at t3 = 0, 0 and w at t3 = 1)."""
-    wb = w * t3
-    wa = w - wb
-    return (fx + wa * load(pk, p) + wb * load(pk, p + 3),
-            fy + wa * load(pk, p + 1) + wb * load(pk, p + 4),
-            mz + wa * load(pk, p + 2) + wb * load(pk, p + 5))
-
-
-@numba.njit(cache=True, inline="always")
 def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
     """Quadrilinear interpolation in the creep cell at flat index ``p``: (fx, fy, mz).
 
     Outputs innermost, so each of the 8 corner groups of the first three axes is one read of
-    the two neighbouring sigma nodes; the corners are written out (a loop over a tuple of
-    weights compiles to a jump table).
+    the two neighbouring sigma nodes (`lookup.intrinsics.blend_pairs`: along sigma, then the
+    trilinear weights, three outputs per vector instruction). Exact at the nodes: the weights
+    are then 0 and 1.
     """
     u0 = 1.0 - t0
     u1 = 1.0 - t1
@@ -343,16 +334,10 @@ def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
     w10 = t0 * u1
     w01 = u0 * t1
     w11 = t0 * t1
-    fx, fy, mz = _creep_corner(pk, p, w00 * u2, t3, 0.0, 0.0, 0.0)
-    fx, fy, mz = _creep_corner(pk, p + d0, w10 * u2, t3, fx, fy, mz)
-    fx, fy, mz = _creep_corner(pk, p + d1, w01 * u2, t3, fx, fy, mz)
-    fx, fy, mz = _creep_corner(pk, p + d0 + d1, w11 * u2, t3, fx, fy, mz)
     q = p + d2
-    fx, fy, mz = _creep_corner(pk, q, w00 * t2, t3, fx, fy, mz)
-    fx, fy, mz = _creep_corner(pk, q + d0, w10 * t2, t3, fx, fy, mz)
-    fx, fy, mz = _creep_corner(pk, q + d1, w01 * t2, t3, fx, fy, mz)
-    fx, fy, mz = _creep_corner(pk, q + d0 + d1, w11 * t2, t3, fx, fy, mz)
-    return fx, fy, mz
+    return blend_pairs(pk, (p, p + d0, p + d1, p + d0 + d1, q, q + d0, q + d1, q + d0 + d1),
+                       (w00 * u2, w10 * u2, w01 * u2, w11 * u2, w00 * t2, w10 * t2, w01 * t2,
+                        w11 * t2), t3)
 
 
 @numba.njit(cache=True, inline="always")
