@@ -7,10 +7,11 @@ it is made; inside a query that costs more than the interpolation (measured on t
 lookup: 106 -> 65 ns per random query). The view is only valid while the caller holds the
 array, which a kernel call always does.
 
-``prefetch(array, index)``: LLVM ``llvm.prefetch`` (read, high temporal locality, data cache;
-numba has none). The batch kernels of `lookup.kernels` locate query k + D while they
-interpolate query k and prefetch the lines query k + D will read, so the random reads of a
-large table overlap instead of stalling one after the other. A prefetch never faults.
+``prefetch(array, index)``: LLVM ``llvm.prefetch`` (numba has none). The batch kernels of
+`lookup.kernels` locate query k + D while they interpolate query k and prefetch the lines query
+k + D will read, so the random reads of a large table overlap instead of stalling one after the
+other. A prefetch never faults. Locality 2, x86 ``prefetcht1``: into L2, which holds more
+misses in flight than L1 (forces 10 % faster than with ``prefetcht0``, the creep lookup alike).
 
 ``load(array, index)``: ``array.flat[index]`` without numba's negative-index wraparound (a
 compare and a conditional move per read, which numba emits for every signed index it cannot
@@ -55,7 +56,7 @@ def prefetch(typingctx, arr, index):
         ptr = builder.gep(base, [offset])
         fnty = ir.FunctionType(ir.VoidType(), [_I8P, _I32, _I32, _I32])
         fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
-        builder.call(fn, [ptr, ir.Constant(_I32, 0), ir.Constant(_I32, 3), ir.Constant(_I32, 1)])
+        builder.call(fn, [ptr, ir.Constant(_I32, 0), ir.Constant(_I32, 2), ir.Constant(_I32, 1)])
         return context.get_dummy_value()
 
     return sig, codegen
