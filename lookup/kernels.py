@@ -50,7 +50,7 @@ import numba
 import numpy as np
 
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
-from lookup.intrinsics import blend_pairs, blend_rows, borrow, load, prefetch
+from lookup.intrinsics import blend_pairs, blend_rows, borrow, load, prefetch, prefetch_write
 from lookup.similarity import creep_coordinates, hertz_reduced_creepages, weighted_coordinates
 
 NFIELD = len(POSE_FIELD_INDEX)
@@ -809,13 +809,13 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     ``out`` (n, nslot, NFORCE), ``res`` (n, NRESULTANT), ``valid`` (n, nslot),
     ``outside`` (n,) and ``creep_outside`` (n, nslot) bool.
 
-    Same arithmetic as `forces_point` (bit for bit), software-pipelined: the cell mask of pose
-    k + 2 _POSE_AHEAD + _AHEAD is prefetched, then the records of the slots in the mask of pose
-    k + _POSE_AHEAD + _AHEAD; pose k + _AHEAD goes through geometry, load sharing and Hertz,
-    and the creep-table lines of its contacts are prefetched; pose k gets its creep forces and
-    resultant. (With the slot's flag and fields in one record and the prefetch guided by the
-    mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
-    separate flag and field arrays cost more than it saved.)
+    Same arithmetic as `forces_point` (bit for bit), software-pipelined: the cell mask and the
+    output lines of pose k + 2 _POSE_AHEAD + _AHEAD are prefetched, then the records of the
+    slots in the mask of pose k + _POSE_AHEAD + _AHEAD; pose k + _AHEAD goes through geometry,
+    load sharing and Hertz, and the creep-table lines of its contacts are prefetched; pose k
+    gets its creep forces and resultant. (With the slot's flag and fields in one record and the
+    prefetch guided by the mask, the pose prefetch takes 30 % off random poses; the earlier
+    blind prefetch of the separate flag and field arrays cost more than it saved.)
     """
     nslot = int(pk[H_NSLOT])
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
@@ -842,6 +842,9 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
     for i in range(n + 2 * _POSE_AHEAD + _AHEAD):
         if i < n:
             _pose_prefetch_mask(pk, ty[i], roll[i], yaw[i], right)
+            row = i * nslot * NFORCE
+            for e in range(0, nslot * NFORCE, 8):
+                prefetch_write(out, row + e)
         i1 = i - _POSE_AHEAD
         if 0 <= i1 < n:
             _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, _NF_FORCES)
