@@ -11,7 +11,8 @@ array, which a kernel call always does.
 `lookup.kernels` locate query k + D while they interpolate query k and prefetch the lines query
 k + D will read, so the random reads of a large table overlap instead of stalling one after the
 other. A prefetch never faults. Locality 2, x86 ``prefetcht1``: into L2, which holds more
-misses in flight than L1 (forces 10 % faster than with ``prefetcht0``, the creep lookup alike).
+misses in flight than L1 (forces 10 % faster than with ``prefetcht0``); ``prefetch_l1``
+(``prefetcht0``) serves `creep_kernel`, 6 % faster with it.
 ``prefetch_write(array, index)``: the same for a line about to be written (``prefetchw``, into
 L1 in exclusive state): `forces_kernel` fetches each pose's 8 output lines 12 poses ahead
 (forces 1-7 % faster with a 47 MB output, 12-16 % with 5 MB output batches).
@@ -36,55 +37,45 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["blend_pairs", "blend_rows", "borrow", "load", "prefetch", "prefetch_write"]
+__all__ = ["blend_pairs", "blend_rows", "borrow", "load", "prefetch", "prefetch_l1",
+           "prefetch_write"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
 
 
-@intrinsic
-def prefetch_write(typingctx, arr, index):
-    """Hint that ``arr.flat[index]`` will be written soon (x86 prefetchw)."""
-    if not isinstance(arr, numba.types.Array) or not isinstance(index, numba.types.Integer):
-        return None
-    sig = numba.types.void(arr, index)
+def _prefetcher(rw: int, locality: int, doc: str):
+    """An intrinsic ``f(arr, index)``: ``llvm.prefetch`` of ``arr.flat[index]`` (a C-contiguous
+    array, int index) with read/write flag ``rw`` and ``locality`` (3: all caches, 2: L2...)."""
 
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        base = builder.bitcast(ary.data, _I8P)
-        index = context.cast(builder, args[1], signature.args[1], numba.types.intp)
-        size = context.get_constant(numba.types.intp, aryty.dtype.bitwidth // 8)
-        ptr = builder.gep(base, [builder.mul(index, size)])
-        fnty = ir.FunctionType(ir.VoidType(), [_I8P, _I32, _I32, _I32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
-        builder.call(fn, [ptr, ir.Constant(_I32, 1), ir.Constant(_I32, 3), ir.Constant(_I32, 1)])
-        return context.get_dummy_value()
+    @intrinsic
+    def fn(typingctx, arr, index):
+        if not isinstance(arr, numba.types.Array) or not isinstance(index, numba.types.Integer):
+            return None
+        sig = numba.types.void(arr, index)
 
-    return sig, codegen
+        def codegen(context, builder, signature, args):
+            aryty = signature.args[0]
+            ary = context.make_array(aryty)(context, builder, args[0])
+            base = builder.bitcast(ary.data, _I8P)
+            index = context.cast(builder, args[1], signature.args[1], numba.types.intp)
+            size = context.get_constant(numba.types.intp, aryty.dtype.bitwidth // 8)
+            ptr = builder.gep(base, [builder.mul(index, size)])
+            fnty = ir.FunctionType(ir.VoidType(), [_I8P, _I32, _I32, _I32])
+            llvm_fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
+            builder.call(llvm_fn, [ptr, ir.Constant(_I32, rw), ir.Constant(_I32, locality),
+                                   ir.Constant(_I32, 1)])
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    fn.__doc__ = doc
+    return fn
 
 
-@intrinsic
-def prefetch(typingctx, arr, index):
-    """Hint that ``arr.flat[index]`` (a C-contiguous array, int index) will be read soon."""
-    if not isinstance(arr, numba.types.Array) or not isinstance(index, numba.types.Integer):
-        return None
-    sig = numba.types.void(arr, index)
-
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        base = builder.bitcast(ary.data, _I8P)
-        index = context.cast(builder, args[1], signature.args[1], numba.types.intp)
-        size = context.get_constant(numba.types.intp, aryty.dtype.bitwidth // 8)
-        offset = builder.mul(index, size)
-        ptr = builder.gep(base, [offset])
-        fnty = ir.FunctionType(ir.VoidType(), [_I8P, _I32, _I32, _I32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
-        builder.call(fn, [ptr, ir.Constant(_I32, 0), ir.Constant(_I32, 2), ir.Constant(_I32, 1)])
-        return context.get_dummy_value()
-
-    return sig, codegen
+prefetch = _prefetcher(0, 2, "Hint that ``arr.flat[index]`` will be read soon (into L2).")
+prefetch_l1 = _prefetcher(0, 3, "Hint that ``arr.flat[index]`` will be read soon (into L1).")
+prefetch_write = _prefetcher(1, 3, "Hint that ``arr.flat[index]`` will be written soon.")
 
 
 @intrinsic

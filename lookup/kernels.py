@@ -50,7 +50,15 @@ import numba
 import numpy as np
 
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
-from lookup.intrinsics import blend_pairs, blend_rows, borrow, load, prefetch, prefetch_write
+from lookup.intrinsics import (
+    blend_pairs,
+    blend_rows,
+    borrow,
+    load,
+    prefetch,
+    prefetch_l1,
+    prefetch_write,
+)
 from lookup.similarity import creep_coordinates, hertz_reduced_creepages, weighted_coordinates
 
 NFIELD = len(POSE_FIELD_INDEX)
@@ -341,18 +349,34 @@ def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_prefetch(pk, d0, d1, d2, p):
+def _creep_prefetch(pk, d0, d1, d2, p, l1):
     """Prefetch the lines of the 8 corner groups of the creep cell at ``p`` (a group is 2 x 3
-    values: at most two lines, starting at p and ending at p + 5)."""
-    for q in (p, p + d2):
-        prefetch(pk, q)
-        prefetch(pk, q + 5)
-        prefetch(pk, q + d0)
-        prefetch(pk, q + d0 + 5)
-        prefetch(pk, q + d1)
-        prefetch(pk, q + d1 + 5)
-        prefetch(pk, q + d0 + d1)
-        prefetch(pk, q + d0 + d1 + 5)
+    values: at most two lines, starting at p and ending at p + 5), into L1 when ``l1``."""
+    q = p + d2
+    _pf(pk, p, l1)
+    _pf(pk, p + 5, l1)
+    _pf(pk, p + d0, l1)
+    _pf(pk, p + d0 + 5, l1)
+    _pf(pk, p + d1, l1)
+    _pf(pk, p + d1 + 5, l1)
+    _pf(pk, p + d0 + d1, l1)
+    _pf(pk, p + d0 + d1 + 5, l1)
+    _pf(pk, q, l1)
+    _pf(pk, q + 5, l1)
+    _pf(pk, q + d0, l1)
+    _pf(pk, q + d0 + 5, l1)
+    _pf(pk, q + d1, l1)
+    _pf(pk, q + d1 + 5, l1)
+    _pf(pk, q + d0 + d1, l1)
+    _pf(pk, q + d0 + d1 + 5, l1)
+
+
+@numba.njit(cache=True, inline="always")
+def _pf(pk, i, l1):
+    if l1:
+        prefetch_l1(pk, i)
+    else:
+        prefetch(pk, i)
 
 
 @numba.njit(cache=True, inline="always")
@@ -399,7 +423,7 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
         if k < n:
             r = k & (_RING - 1)
             p, t0, t1, t2, t3, sx, sy, o = _creep_cell(pk, hd, a_over_b[k], ux[k], uy[k], uphi[k])
-            _creep_prefetch(pk, d0, d1, d2, p)
+            _creep_prefetch(pk, d0, d1, d2, p, True)
             index[r] = p
             frac[r, 0] = t0
             frac[r, 1] = t1
@@ -874,7 +898,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
                 rec[r, s, 5] = fys
                 rec[r, s, 6] = mzs
                 if fxs != 0.0:
-                    _creep_prefetch(pk, d0, d1, d2, p)
+                    _creep_prefetch(pk, d0, d1, d2, p, False)
         j = k - _AHEAD
         if j >= 0:
             r = j & (_RING - 1)
