@@ -352,15 +352,13 @@ def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
 def _creep_prefetch(pk, d0, d1, d2, p, l1):
     """Prefetch the lines of the 8 corner groups of the creep cell at ``p`` (a group is 2 x 3
     values: at most two lines, starting at p and ending at p + 5), into L1 when ``l1``."""
-    q = p + d2
-    _pf(pk, p, l1)
-    _pf(pk, p + 5, l1)
-    _pf(pk, p + d0, l1)
-    _pf(pk, p + d0 + 5, l1)
-    _pf(pk, p + d1, l1)
-    _pf(pk, p + d1 + 5, l1)
-    _pf(pk, p + d0 + d1, l1)
-    _pf(pk, p + d0 + d1 + 5, l1)
+    _pf_layer(pk, p, d0, d1, l1)
+    _pf_layer(pk, p + d2, d0, d1, l1)
+
+
+@numba.njit(cache=True, inline="always")
+def _pf_layer(pk, q, d0, d1, l1):
+    """`_creep_prefetch` of the 4 corner groups q + {0, d0} + {0, d1}."""
     _pf(pk, q, l1)
     _pf(pk, q + 5, l1)
     _pf(pk, q + d0, l1)
