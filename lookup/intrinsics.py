@@ -13,6 +13,7 @@ k + D will read, so the random reads of a large table overlap instead of stallin
 other. A prefetch never faults. Locality 2, x86 ``prefetcht1``: into L2, which holds more
 misses in flight than L1 (forces 10 % faster than with ``prefetcht0``); ``prefetch_l1``
 (``prefetcht0``) serves `creep_kernel`, 6 % faster with it.
+
 ``prefetch_write(array, index)``: the same for a line about to be written (``prefetchw``, into
 L1 in exclusive state): `forces_kernel` fetches each pose's 8 output lines 12 poses ahead
 (forces 1-7 % faster with a 47 MB output, 12-16 % with 5 MB output batches).
