@@ -1,10 +1,10 @@
 """Numba kernels of the runtime: plain functions on one packed array (``@njit(cache=True)``).
 
 They take the table as one C-contiguous float64 array, ``pk = Table.kernel_args()`` (built by
-`pack`): a header of `HEADER` words, then the pose axes, the pose fields, the valid flags, the
-per-cell slot masks, the creep axes and the creep forces. One array and not a tuple of arrays:
-numba increments and decrements (atomically) the reference count of every array an inlined
-kernel takes out of a tuple, which cost more than the interpolation itself (with
+`pack`): a header of `HEADER` words, then the pose axes, the pose records (valid flag and
+fields), the per-cell slot masks, the creep axes and the creep forces. One array and not a
+tuple of arrays: numba increments and decrements (atomically) the reference count of every
+array an inlined kernel takes out of a tuple, which cost more than the interpolation itself (with
 `lookup.intrinsics.borrow`, creep lookup 106 -> 65 ns per random query); and the same block
 serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
 
@@ -39,9 +39,11 @@ right-handed frame (x forward, z the normal (+sin g, cos g) in track (y, z), lat
 (cos g, -sin g)), so eta, phi, Fy and Mz change sign with respect to the mirrored left pair,
 and y_contact is returned in the track frame (negative).
 
-Batch kernels (`creep_kernel`, `forces_kernel`) are software-pipelined: they locate the creep
-cell of query k + `_AHEAD` and prefetch the table lines it will read while they evaluate query
-k, so random queries over a table larger than the caches overlap their memory reads.
+Batch kernels (`creep_kernel`, `forces_kernel`, `geometry_kernel`) are software-pipelined:
+they locate the cells of queries ahead and prefetch the table lines those will read while they
+evaluate query k, so random queries over a table larger than the caches overlap their memory
+reads (stages and distances in each kernel's docstring). The 8-corner blends run on explicit
+vectors (`lookup.intrinsics.blend_rows`, `blend_pairs`).
 """
 
 import math
