@@ -373,6 +373,7 @@ def _pf_layer(pk, q, d0, d1, l1):
 
 @numba.njit(cache=True, inline="always")
 def _pf(pk, i, l1):
+    """Prefetch ``pk[i]`` into L1 (``l1``) or L2."""
     if l1:
         prefetch_l1(pk, i)
     else:
@@ -761,6 +762,7 @@ def _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
 
 @numba.njit(cache=True, inline="always")
 def _invalid_row(out, s):
+    """Row ``s`` of the per-contact outputs set to NaN (a slot without a contact)."""
     for j in range(NFORCE):
         out[s, j] = math.nan
 
@@ -845,9 +847,9 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     pose k + 2 _POSE_AHEAD + _AHEAD, then the records of the slots in the mask of pose
     k + _POSE_AHEAD + _AHEAD; pose k + _AHEAD goes through geometry, load sharing and Hertz,
     and the creep-table lines of its contacts are prefetched; pose k gets its creep forces and
-    resultant. (With the slot's flag and fields in one record and the
-    prefetch guided by the mask, the pose prefetch takes 30 % off random poses; the earlier
-    blind prefetch of the separate flag and field arrays cost more than it saved.)
+    resultant. (With the slot's flag and fields in one record and the prefetch guided by the
+    mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
+    separate flag and field arrays cost more than it saved.)
     """
     nslot = int(pk[H_NSLOT])
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,

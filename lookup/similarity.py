@@ -119,7 +119,9 @@ def hertz_reduced_creepages(
 
     :func:`reduced_creepages` with the :func:`flexibilities` and ``p0 = 3 N / (2 pi a b)``,
     and the spin weighted, ``w = uphi sqrt(a/b)`` (:func:`weighted_coordinates`); the algebra
-    leaves one division (the runtime's hot path; the sqrt(a/b) of L3 and of the weight cancel):
+    leaves one division (the sqrt(a/b) of L3 and of the weight cancel). The one map of both
+    paths: `lookup.kernels` (table) and `tablegen.fastsim.fastsim` (direct, which divides w
+    by sqrt(a/b) again):
 
         ux = pi G a b c11 xi / (4 mu N),   uy = pi G a b c22 eta / (4 mu N),
         w  = 8 G a b^2 c23 phi / (3 mu N).

@@ -67,7 +67,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lookup.similarity import flexibilities, reduced_creepages
+from lookup.similarity import hertz_reduced_creepages
 
 __all__ = [
     "FastsimInputError",
@@ -334,11 +334,11 @@ def fastsim(
     a, b, xi, eta, phi, N, mu, G, c11, c22, c23 = (v.ravel() for v in arrs)
     _positive(a=a, b=b, N=N, mu=mu, G=G, c11=c11, c22=c22, c23=c23)
     _finite(xi=xi, eta=eta, phi=phi)
-    p0 = 1.5 * N / (np.pi * a * b)
     u = np.empty((3, a.size))
-    for i in range(a.size):
-        L1, L2, L3 = flexibilities(a[i], b[i], G[i], c11[i], c22[i], c23[i])
-        u[:, i] = reduced_creepages(a[i], b[i], p0[i], mu[i], L1, L2, L3, xi[i], eta[i], phi[i])
+    for i in range(a.size):  # the runtime's map (its spin is weighted by sqrt(a/b): undone)
+        u[:, i] = hertz_reduced_creepages(a[i], b[i], N[i], mu[i], G[i], c11[i], c22[i],
+                                          c23[i], xi[i], eta[i], phi[i])
+    u[2] /= np.sqrt(a / b)
     fx, fy, mz = fastsim_normalised_batch(u[0], u[1], u[2], a / b, nx, ny, scheme, bound)
     mun = mu * N
     shape = arrs[0].shape

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lookup import kernels
-from lookup.intrinsics import blend_rows, borrow
+from lookup.intrinsics import blend_pairs, blend_rows, borrow
 
 
 def _parts(rng, shape=(5, 4, 1), nslot=3):
@@ -86,3 +86,30 @@ def test_blend_rows_gives_the_bits_of_the_scalar_tree(nf):
         _blend(src, q, w, scale, dst, 1, nf)
         np.testing.assert_array_equal(dst[1, :nf], want)
         assert (dst[1, nf:] == 7.0).all() and (dst[[0, 2]] == 7.0).all()
+
+
+@numba.njit
+def _pairs(src, q, w, t):
+    return blend_pairs(src, (q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]),
+                       (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), t)
+
+
+def test_blend_pairs_gives_the_bits_of_the_scalar_lerp_and_tree():
+    """Each output i: the tree of w_c ((1 - t) src[q_c + i] + t src[q_c + 3 + i]) over the 8
+    corner groups, bit for bit; t = 0 and t = 1 return the first and second node exactly, and
+    a group that ends the array reads only one word past it (the packed block's zero word)."""
+    rng = np.random.default_rng(5)
+    src = rng.normal(size=97)
+    q = rng.integers(0, 97 - 7, 8)
+    q[7] = 97 - 7  # the last group: its fourth lane reads src[96], the closing word
+    w = rng.random(8)
+    for t in (0.0, 0.37, 1.0):
+        want = []
+        for i in range(3):
+            p = w * ((1.0 - t) * src[q + i] + t * src[q + 3 + i])
+            want.append(((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])))
+        np.testing.assert_array_equal(_pairs(src, q, w, t), want)
+    one = np.zeros(8)
+    one[2] = 1.0
+    np.testing.assert_array_equal(_pairs(src, q, one, 0.0), src[q[2]:q[2] + 3])
+    np.testing.assert_array_equal(_pairs(src, q, one, 1.0), src[q[2] + 3:q[2] + 6])
