@@ -30,16 +30,19 @@ products and the same summation tree as the scalar code, so the same bits; numba
 vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
 
 ``blend_pairs(src, q, w, t)``: the creep table's 8 corner groups interpolated along sigma and
-combined, its 3 outputs in one <4 x double> (creep lookup in cache 35 -> 28 ns per query).
+combined, its 3 outputs in one <4 x double> (creep lookup in cache 35 -> 28 ns per query), from
+float32 nodes (`float32_words`: the packed block holds the creep forces in float32, which halves
+the lines a random query reads; creep lookup 54 -> 40-46 ns per random query).
 """
 
 import numba
+import numpy as np
 from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["blend_pairs", "blend_rows", "borrow", "load", "prefetch", "prefetch_l1",
-           "prefetch_write"]
+__all__ = ["blend_pairs", "blend_rows", "borrow", "float32_words", "load", "prefetch",
+           "prefetch_l1", "prefetch_write"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -120,6 +123,24 @@ def _borrow(a):
 
     def impl(a):
         return numba.carray(_address_as_pointer(a.ctypes.data), a.shape, dtype=dtype)
+
+    return impl
+
+
+def float32_words(a):
+    """The bytes of a C-contiguous float64 array as float32 (two per word), without reference
+    counting (as `borrow`)."""
+    return a.view(np.float32)
+
+
+@overload(float32_words, inline="always")
+def _float32_words(a):
+    if not (isinstance(a, numba.types.Array) and a.layout == "C"
+            and a.dtype == numba.types.float64):
+        return None
+
+    def impl(a):
+        return numba.carray(_address_as_pointer(a.ctypes.data), (2 * a.size,), dtype=np.float32)
 
     return impl
 
@@ -213,13 +234,15 @@ def _blend_rows(src, q, w, scale, dst, s, nf):
 @intrinsic
 def blend_pairs(typingctx, src, q, w, t):
     """``sum_c w[c] ((1 - t) src.flat[q[c] + i] + t src.flat[q[c] + 3 + i])`` for i = 0, 1, 2,
-    as a 3-tuple: the creep table's 8 corner groups (two neighbouring sigma nodes of 3 outputs
-    each) interpolated along sigma and combined, in <4 x double> lanes (the fourth lane reads
-    one word past each group, so ``src`` needs one readable word after its last group).
-    Summed as the tree ((0 + 1) + (2 + 3)) + ((4 + 5) + (6 + 7)).
+    as a 3-tuple of float64: the creep table's 8 corner groups (two neighbouring sigma nodes of
+    3 outputs each, float32 in ``src``) interpolated along sigma and combined, in float64
+    <4 x double> lanes (the fourth lane reads one value past each group, so ``src`` needs one
+    readable value after its last group). Summed as the tree ((0 + 1) + (2 + 3)) + ((4 + 5) +
+    (6 + 7)).
     """
     f64 = numba.types.float64
-    if not (isinstance(src, numba.types.Array) and src.dtype == f64 and src.layout == "C"
+    if not (isinstance(src, numba.types.Array) and src.dtype == numba.types.float32
+            and src.layout == "C"
             and isinstance(q, numba.types.UniTuple) and q.count == 8
             and isinstance(w, numba.types.UniTuple) and w.count == 8):
         return None
@@ -230,6 +253,7 @@ def blend_pairs(typingctx, src, q, w, t):
         src_t, q_t, w_t, t_t = signature.args
         a_src = context.make_array(src_t)(context, builder, args[0])
         vec = ir.VectorType(ir.DoubleType(), _LANES)
+        vec32 = ir.VectorType(ir.FloatType(), _LANES)
         zeros = ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES)
         undef = ir.Constant(vec, ir.Undefined)
 
@@ -238,7 +262,8 @@ def blend_pairs(typingctx, src, q, w, t):
 
         def vload(index):
             ptr = builder.gep(a_src.data, [index], inbounds=True)
-            return builder.load(builder.bitcast(ptr, vec.as_pointer()), align=8)
+            return builder.fpext(builder.load(builder.bitcast(ptr, vec32.as_pointer()), align=4),
+                                 vec)
 
         tt = context.cast(builder, args[3], t_t, f64)
         hi = splat(tt)

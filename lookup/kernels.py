@@ -13,8 +13,9 @@ serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
                                     holds a contact; words 1..: `lookup.format.POSE_FIELD_NAMES`
     cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
     creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
-    creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain
-    one zero word                   (the creep interpolation reads 4 words per 3)
+    creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain, float32,
+                                    two per word, then at least one zero float32 (the
+                                    creep interpolation reads 4 values per 3)
 
 They assume clean input (the `lookup.table.Table` methods validate). They are callable from a
 user's own ``@njit`` code (see examples/numba_loop.py). Field columns: `lookup.format`
@@ -56,6 +57,7 @@ from lookup.intrinsics import (
     blend_pairs,
     blend_rows,
     borrow,
+    float32_words,
     load,
     prefetch,
     prefetch_l1,
@@ -94,13 +96,13 @@ _NEWTON_MAXITER = 100
 
 # -- the packed table ----------------------------------------------------------------------------
 #: Version of the packed layout (header word 0); `lookup.cabi` checks it.
-PACK_VERSION = 2
+PACK_VERSION = 3
 #: Header words (float64 each; counts and offsets are exact integers).
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
 H_INVH = 12  # 7 words: 1/step of ty, roll, yaw, ln(a/b), s, t, sigma (0: not uniform)
 H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets (H_V = H_P + 1)
-H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets
+H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the float32 block)
 H_LENGTH = 30  # total length of the packed array
 HEADER = 32
 #: Most slots a cell mask holds (bits of a float64 mantissa).
@@ -141,8 +143,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
     ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) bool,
-    ``F`` (nab, ns, nt, nsigma, 3); axes increasing; ``creep_scale`` c of s = m/(m + c);
-    ``G`` shear modulus (Pa).
+    ``F`` (nab, ns, nt, nsigma, 3), held as float32 (rounded to nearest: 6e-8 relative, four
+    orders below the table's own interpolation and FASTSIM errors; half the bytes a random
+    creep query reads); axes increasing; ``creep_scale`` c of s = m/(m + c); ``G`` shear
+    modulus (Pa).
     """
     axes = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
             (ty, roll, yaw, log_ab, s, t, sigma)]
@@ -161,7 +165,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         raise ValueError("the creep axes s, t, sigma need two nodes at least")
     flags = np.asarray(valid, dtype=bool).astype(np.float64)[..., None]
     records = np.concatenate([flags, values], axis=-1)  # a slot's flag and fields: one read
-    parts = [*axes[:3], records, cell_masks(valid), *axes[3:], np.asarray(F, dtype=np.float64)]
+    f32 = np.zeros(2 * (np.size(F) // 2 + 1), dtype=np.float32)  # >= 1 closing zero
+    f32[:np.size(F)] = np.ravel(F)
+    parts = [*axes[:3], records, cell_masks(valid), *axes[3:], f32.view(np.float64)]
     keys = [H_TY, H_ROLL, H_YAW, H_V, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
@@ -173,15 +179,15 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         head[key] = off
         off += part.size
     head[H_P] = head[H_V] + 1
-    head[H_LENGTH] = off + 1  # a zero word closes the block (`_creep_interp` reads past F)
-    out = np.concatenate([head] + [p.ravel() for p in parts] + [np.zeros(1)])
+    head[H_LENGTH] = off
+    out = np.concatenate([head] + [p.ravel() for p in parts])
     out.setflags(write=False)
     return out
 
 
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``;
-    ``values`` and ``valid`` are strided views of the pose records)."""
+    ``values`` and ``valid`` are strided views of the pose records, ``F`` is float32)."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
                                    ("sigma", H_NSIGMA))}
@@ -198,7 +204,11 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     out = {}
     for name, shape in shapes.items():
         off = int(pk[heads[name]])
-        out[name] = pk[off:off + int(np.prod(shape))].reshape(shape)
+        size = int(np.prod(shape))
+        if name == "F":
+            out[name] = pk[off:].view(np.float32)[:size].reshape(shape)
+        else:
+            out[name] = pk[off:off + size].reshape(shape)
     records = out.pop("records")
     out["valid"] = records[..., 0]
     out["values"] = records[..., 1:]
@@ -259,9 +269,10 @@ def locate(pk, off, n, inv_h, x):
 @numba.njit(cache=True, inline="always")
 def _creep_header(pk):
     """The creep table's header words a query needs, as plain scalars (read once per batch):
-    node counts and offsets of ln(a/b), s, t, sigma, offset of F, scale c, 1/steps."""
+    node counts and offsets of ln(a/b), s, t, sigma, float32 index of F in
+    `float32_words` (pk), scale c, 1/steps."""
     return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
-            int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), int(pk[H_F]),
+            int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 2 * int(pk[H_F]),
             pk[H_SCALE], pk[H_INVH + 3], pk[H_INVH + 4], pk[H_INVH + 5], pk[H_INVH + 6])
 
 
@@ -282,7 +293,7 @@ def _creep_ratio(pk, hd, a_over_b):
 @numba.njit(cache=True, inline="always")
 def _creep_locate(pk, hd, lab, s, t, sigma):
     """Creep cell of table coordinates: (p, t0, t1, t2, t3) with ``p`` the flat index of the
-    cell's first corner in ``pk``."""
+    cell's first corner in `float32_words` (pk)."""
     nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
     i0, t0, _ = locate(pk, oab, nab, h0, lab)
     i1, t1, _ = locate(pk, o_s, ns, h1, s)
@@ -297,8 +308,9 @@ def _creep_cell(pk, hd, a_over_b, ux, uy, uphi):
 
     ``hd`` is `_creep_header`. Folds the query into the stored box
     (`lookup.similarity.creep_coordinates`) and locates it on the four axes; ``p`` is the flat
-    index of the cell's first corner in ``pk``. ``outside`` is True when ln(a/b) left the table
-    (clamped: the whole query is then the edge's, spin weighting included) or a/b is NaN.
+    index of the cell's first corner in `float32_words` (pk). ``outside`` is True when ln(a/b)
+    left the table (clamped: the whole query is then the edge's, spin weighting included) or
+    a/b is NaN.
     """
     lab, ab, outside = _creep_ratio(pk, hd, a_over_b)
     s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[9])
@@ -330,12 +342,12 @@ def _creep_strides(pk):
 
 @numba.njit(cache=True, inline="always")
 def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
-    """Quadrilinear interpolation in the creep cell at flat index ``p``: (fx, fy, mz).
+    """Quadrilinear interpolation in the creep cell at float32 index ``p``: (fx, fy, mz).
 
     Outputs innermost, so each of the 8 corner groups of the first three axes is one read of
     the two neighbouring sigma nodes (`lookup.intrinsics.blend_pairs`: along sigma, then the
-    trilinear weights, three outputs per vector instruction). Exact at the nodes: the weights
-    are then 0 and 1.
+    trilinear weights, three outputs per vector instruction, in float64). Exact at the nodes
+    (the stored float32 values): the weights are then 0 and 1.
     """
     u0 = 1.0 - t0
     u1 = 1.0 - t1
@@ -345,39 +357,42 @@ def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
     w01 = u0 * t1
     w11 = t0 * t1
     q = p + d2
-    return blend_pairs(pk, (p, p + d0, p + d1, p + d0 + d1, q, q + d0, q + d1, q + d0 + d1),
+    return blend_pairs(float32_words(pk),
+                       (p, p + d0, p + d1, p + d0 + d1, q, q + d0, q + d1, q + d0 + d1),
                        (w00 * u2, w10 * u2, w01 * u2, w11 * u2, w00 * t2, w10 * t2, w01 * t2,
                         w11 * t2), t3)
 
 
 @numba.njit(cache=True, inline="always")
 def _creep_prefetch(pk, d0, d1, d2, p, l1):
-    """Prefetch the lines of the 8 corner groups of the creep cell at ``p`` (a group is 2 x 3
-    values: at most two lines, starting at p and ending at p + 5), into L1 when ``l1``."""
-    _pf_layer(pk, p, d0, d1, l1)
-    _pf_layer(pk, p + d2, d0, d1, l1)
+    """Prefetch the lines of the 8 corner groups of the creep cell at float32 index ``p`` (a
+    group is 2 x 3 values: at most two lines, starting at p and ending at p + 5), into L1 when
+    ``l1``."""
+    f = float32_words(pk)
+    _pf_layer(f, p, d0, d1, l1)
+    _pf_layer(f, p + d2, d0, d1, l1)
 
 
 @numba.njit(cache=True, inline="always")
-def _pf_layer(pk, q, d0, d1, l1):
+def _pf_layer(f, q, d0, d1, l1):
     """`_creep_prefetch` of the 4 corner groups q + {0, d0} + {0, d1}."""
-    _pf(pk, q, l1)
-    _pf(pk, q + 5, l1)
-    _pf(pk, q + d0, l1)
-    _pf(pk, q + d0 + 5, l1)
-    _pf(pk, q + d1, l1)
-    _pf(pk, q + d1 + 5, l1)
-    _pf(pk, q + d0 + d1, l1)
-    _pf(pk, q + d0 + d1 + 5, l1)
+    _pf(f, q, l1)
+    _pf(f, q + 5, l1)
+    _pf(f, q + d0, l1)
+    _pf(f, q + d0 + 5, l1)
+    _pf(f, q + d1, l1)
+    _pf(f, q + d1 + 5, l1)
+    _pf(f, q + d0 + d1, l1)
+    _pf(f, q + d0 + d1 + 5, l1)
 
 
 @numba.njit(cache=True, inline="always")
-def _pf(pk, i, l1):
-    """Prefetch ``pk[i]`` into L1 (``l1``) or L2."""
+def _pf(a, i, l1):
+    """Prefetch ``a[i]`` into L1 (``l1``) or L2."""
     if l1:
-        prefetch_l1(pk, i)
+        prefetch_l1(a, i)
     else:
-        prefetch(pk, i)
+        prefetch(a, i)
 
 
 @numba.njit(cache=True, inline="always")

@@ -20,7 +20,10 @@ right (Fy_track, Fz_track) = Fy (cos g, -sin g) + N (sin g, cos g).
 Interpolation: trilinear per slot over valid corners, a slot is valid where the weight of its
 valid corners is >= 1/2, or, where no slot reaches 1/2 (a contact changing slot inside a cell),
 the slot of largest weight (values re-weighted over those corners; two contacts never blended);
-creep table quadrilinear with the symmetries (`lookup.kernels`). Both are exact at nodes.
+creep table quadrilinear with the symmetries (`lookup.kernels`). Both are exact at nodes; the
+runtime holds the creep forces in float32 (half the memory traffic of a random query), so its
+nodes are the file's values rounded to float32 (2**-24 relative, far below the table's
+interpolation error); ``Table.F`` is that float32 array.
 
 Out of range (``outside=``): "raise" (default, OutsideTableError naming the query and the
 range), "clamp" (clamp to the table edge and flag in ``outside``), "nan" (NaN results, flagged).
@@ -191,7 +194,7 @@ class Table:
         parts = kernels.unpack(self._pk)  # read-only views, no second copy
         self.pose_values: np.ndarray = parts["values"]  # (ty, roll, yaw, slot, field)
         self.pose_valid: np.ndarray = parts["valid"] != 0  # (ty, roll, yaw, slot) bool
-        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3)
+        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32
 
     # -- plain data for numba ------------------------------------------------------------------
     def kernel_args(self) -> np.ndarray:

@@ -53,10 +53,11 @@ def test_stats_ignores_non_finite_and_reports_empty():
 
 
 def test_table_equals_direct_path_at_nodes(at_nodes):
-    """At grid nodes the table holds exactly what the direct path computes."""
+    """At grid nodes the table holds exactly what the direct path computes (the creep forces
+    to their float32 rounding, |f| <= 1: < 2**-24 per component)."""
     assert at_nodes["creep"]["force"]["n"] == 300
-    assert at_nodes["creep"]["force"]["max"] < 1e-9
-    assert at_nodes["creep"]["mz"]["max"] < 1e-9
+    assert at_nodes["creep"]["force"]["max"] < 1e-7
+    assert at_nodes["creep"]["mz"]["max"] < 1e-7
     for section in (at_nodes["pose"], at_nodes["near_jumps"]["pose"]):
         assert section["unmatched_direct"] == 0 and section["unmatched_table"] == 0
         for name, s in section["fields"].items():
@@ -76,9 +77,9 @@ def test_injected_creep_error_is_detected_with_its_magnitude(table):
     bad = _with_creep_offset(table, 0.01)
     r = check_table(bad, samples=300, end_to_end_samples=0, seed=1, at_nodes=True)
     f = r["creep"]["force"]
-    assert f["median"] == pytest.approx(0.01, abs=1e-9)
-    assert f["max"] == pytest.approx(0.01, abs=1e-9)
-    assert r["creep"]["mz"]["max"] < 1e-9  # only fx was changed
+    assert f["median"] == pytest.approx(0.01, abs=1e-7)  # float32 nodes
+    assert f["max"] == pytest.approx(0.01, abs=1e-7)
+    assert r["creep"]["mz"]["max"] < 1e-7  # only fx was changed
     assert failures(r, 0.005) and not failures({**r, "end_to_end": {"force": {"p99": 0.0}}}, 0.02)
 
 

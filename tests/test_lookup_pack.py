@@ -23,8 +23,10 @@ def test_pack_unpack_round_trip_and_read_only():
     p = _parts(np.random.default_rng(1))
     pk = kernels.pack(**p, creep_scale=3.0, G=8e10)
     got = kernels.unpack(pk)
+    p["F"] = p["F"].astype(np.float32)  # the block holds the creep forces in float32
     for name, want in p.items():
         np.testing.assert_array_equal(got[name] != 0 if name == "valid" else got[name], want)
+    assert got["F"].dtype == np.float32
     assert pk[kernels.H_LENGTH] == pk.size and pk[kernels.H_VERSION] == kernels.PACK_VERSION
     assert (pk[kernels.H_SCALE], pk[kernels.H_G], kernels.slot_count(pk)) == (3.0, 8e10, 3)
     with pytest.raises(ValueError):
@@ -97,16 +99,18 @@ def _pairs(src, q, w, t):
 def test_blend_pairs_gives_the_bits_of_the_scalar_lerp_and_tree():
     """Each output i: the tree of w_c ((1 - t) src[q_c + i] + t src[q_c + 3 + i]) over the 8
     corner groups, bit for bit; t = 0 and t = 1 return the first and second node exactly, and
-    a group that ends the array reads only one word past it (the packed block's zero word)."""
+    a group that ends the array reads only one value past it (the packed block's closing zero);
+    the float32 nodes are widened exactly, the arithmetic is float64."""
     rng = np.random.default_rng(5)
-    src = rng.normal(size=97)
+    src = rng.normal(size=97).astype(np.float32)  # the packed block's float32 creep forces
+    wide = src.astype(np.float64)
     q = rng.integers(0, 97 - 7, 8)
-    q[7] = 97 - 7  # the last group: its fourth lane reads src[96], the closing word
+    q[7] = 97 - 7  # the last group: its fourth lane reads src[96], the closing value
     w = rng.random(8)
     for t in (0.0, 0.37, 1.0):
         want = []
         for i in range(3):
-            p = w * ((1.0 - t) * src[q + i] + t * src[q + 3 + i])
+            p = w * ((1.0 - t) * wide[q + i] + t * wide[q + 3 + i])
             want.append(((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])))
         np.testing.assert_array_equal(_pairs(src, q, w, t), want)
     one = np.zeros(8)

@@ -71,6 +71,12 @@ def pose_field(name, slot, ty, roll, yaw):
     return base * (1.0 + rel * trilinear_shape(ty, roll, yaw))
 
 
+#: The runtime holds the creep forces in float32 (`lookup.kernels.pack`): a node value is off
+#: by at most half an ulp, 2**-24 relative, and an interpolated one (positive weights summing
+#: to 1) by at most that times the largest node magnitude.
+F32 = 2.0**-24
+
+
 def creep_fn(log_ab, s, t, sigma):
     """A multilinear (fx, fy, mz) on the stored creep box (ln a/b, s, t, sigma), all product
     terms present; roughly the linear law fx = -(4/pi) ux, fy = -(4/pi) uy near s = 0."""
@@ -286,14 +292,15 @@ def test_creep_exact_with_symmetries_over_the_full_domain(table):
     fx, fy, mz, flags = table.creep(ab, *u)
     s, t, sigma, sign_x, sign_y = fold(*u, ab)
     want = np.array(creep_fn(np.log(ab), s, t, sigma)) * np.array([sign_x, sign_y, sign_y])
+    atol = F32 * np.abs(table.F).max() + 1e-14
     for got, exp in zip((fx, fy, mz), want, strict=True):
-        np.testing.assert_allclose(got, exp, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(got, exp, rtol=1e-12, atol=atol)
     assert not flags.any()
 
 
 def test_creep_full_sliding_limit_and_nodes(table):
     fx, fy, mz, _ = table.creep(1.0, np.inf, 0.0, 0.0)
-    assert fx == pytest.approx(creep_fn(0.0, 1.0, 0.0, 0.0)[0], abs=1e-15)
+    assert fx == pytest.approx(creep_fn(0.0, 1.0, 0.0, 0.0)[0], rel=F32)
     fx2, *_ = table.creep(1.0, -np.inf, 0.0, 0.0)
     assert fx2 == -fx
 
