@@ -267,6 +267,29 @@ def locate(pk, off, n, inv_h, x):
 
 
 @numba.njit(cache=True, inline="always")
+def _locate_inner(pk, off, n, inv_h, x):
+    """`locate` on a creep axis s, t or sigma (n >= 2 nodes) of a coordinate that cannot leave
+    it: the format makes these axes span the coordinates' whole ranges [0, 1], [0, 1], [-1, 1]
+    (to 1e-12, so t may leave [0, 1] by as much), hence no clamp and no flag (creep lookup
+    42 -> 39 ns per random query). Returns (i, t); NaN gives cell 0 and t = NaN."""
+    if inv_h > 0.0:
+        u = (x - load(pk, off)) * inv_h
+        i = min(int(u), n - 2) if u >= 0.0 else 0  # not int(NaN)
+    else:
+        lo = 0
+        hi = n - 1
+        while hi - lo > 1:
+            mid = (lo + hi) >> 1
+            if load(pk, off + mid) <= x:
+                lo = mid
+            else:
+                hi = mid
+        i = lo
+    a = load(pk, off + i)
+    return i, (x - a) / (load(pk, off + i + 1) - a)
+
+
+@numba.njit(cache=True, inline="always")
 def _creep_header(pk):
     """The creep table's header words a query needs, as plain scalars (read once per batch):
     node counts and offsets of ln(a/b), s, t, sigma, float32 index of F in
@@ -296,9 +319,9 @@ def _creep_locate(pk, hd, lab, s, t, sigma):
     cell's first corner in `float32_words` (pk)."""
     nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
     i0, t0, _ = locate(pk, oab, nab, h0, lab)
-    i1, t1, _ = locate(pk, o_s, ns, h1, s)
-    i2, t2, _ = locate(pk, o_t, nt, h2, t)
-    i3, t3, _ = locate(pk, o_sig, nsig, h3, sigma)
+    i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
+    i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
+    i3, t3 = _locate_inner(pk, o_sig, nsig, h3, sigma)
     return o_f + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3, t0, t1, t2, t3
 
 

@@ -140,11 +140,10 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: flo
 
     Returns ``(s, t, sigma, sign_x, sign_y)``: ``fx`` of the query is ``sign_x`` times the
     table's, ``fy`` and ``mz`` are ``sign_y`` times. Infinite components give ``s = 1`` and
-    enter the ratios with weight 1 each (finite ones with 0): equal rates of divergence.
+    enter the ratios with weight 1 each (finite ones with 0): equal rates of divergence (a
+    finite spin beyond 1.8e308 / sqrt(a/b) becomes infinite when weighted, its own limit).
     """
-    if not (math.isinf(ux) or math.isinf(uy) or math.isinf(uphi)):
-        uphi *= math.sqrt(a_over_b)
-    return weighted_coordinates(ux, uy, uphi, c)
+    return weighted_coordinates(ux, uy, uphi * math.sqrt(a_over_b), c)
 
 
 @numba.njit(cache=True)

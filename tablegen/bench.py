@@ -11,8 +11,10 @@ which on a machine shared with other jobs also holds the time spent waiting for 
 - ``fastsim_scalar``: one Python call of `fastsim_normalised` at the table's discretisation;
 - ``creep_lookup``: `lookup.kernels.creep_kernel` per query, random (a/b, ux, uy, uphi);
 - ``rgi``: `scipy.interpolate.RegularGridInterpolator` (linear) batched on the same creep grid
-  (4-D, the three outputs at once), on queries already mapped to the table's creep coordinates
-  (its cost excludes the folding and mapping the lookup does);
+  and values (4-D, the three outputs at once), on the same n queries as ``creep_lookup``,
+  already mapped to the table's creep coordinates (its cost excludes the folding and mapping
+  the lookup does; its cost per query grows with the batch: 683, 734, 798 ns at 10k, 50k,
+  200k queries, measured in one run);
 - ``forces_pose``, ``forces_contact``: `lookup.kernels.forces_kernel` (geometry + load sharing +
   creep for every slot) per wheel and per loaded contact, random poses, loads, creepages;
 - ``forces_contact_trajectory``: the same on poses along a sinusoid (20 hunting cycles over
@@ -214,11 +216,10 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
     sec["fastsim_scalar"] = clock.best("fastsim_scalar", lambda: fastsim_normalised(
         ux[0], uy[0], uphi[0], ab[0], model.nx, model.ny, model.scheme, model.bound), repeat)
 
-    m = min(n, 50_000)
-    pts = _rgi_points(table, ab[:m], ux[:m], uy[:m], uphi[:m])
+    pts = _rgi_points(table, ab, ux, uy, uphi)  # the lookup's n queries: the same batch
     rgi = RegularGridInterpolator((table.log_ab, table.s, table.t, table.sigma), table.F,
                                   method="linear")
-    sec["rgi"] = clock.best("rgi", lambda: rgi(pts), repeat, m)
+    sec["rgi"] = clock.best("rgi", lambda: rgi(pts), repeat, n)
 
     ty, roll, yaw, xi, eta, phi, mu, load = _pose_queries(table, rng, n)
     fo = np.empty((n, table.nslot, NFORCE))
