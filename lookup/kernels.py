@@ -505,25 +505,23 @@ def _pose_locate(pk, ty, roll, yaw, right):
 
 
 @numba.njit(cache=True, inline="always")
-def _pose_cell(pk, ty, roll, yaw, right):
-    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, mask) with ``mask`` the bits of the
-    slots valid at one of the cell's corners."""
-    i0, i1, i2, t0, t1, t2, outside, c = _pose_locate(pk, ty, roll, yaw, right)
-    return i0, i1, i2, t0, t1, t2, outside, int(load(pk, int(pk[H_CELLS]) + c))
+def _cell_mask(pk, c):
+    """The bits of the slots valid at one of the corners of flat pose cell ``c``."""
+    return int(load(pk, int(pk[H_CELLS]) + c))
 
 
 @numba.njit(cache=True, inline="always")
-def _pose_prefetch_mask(pk, ty, roll, yaw, right):
-    """Prefetch the cell mask of a pose (the first thing `_geometry` reads)."""
-    c = _pose_locate(pk, ty, roll, yaw, right)[7]
+def _pose_prefetch_mask(pk, c):
+    """Prefetch the mask of flat pose cell ``c`` (the first thing `_geometry` reads)."""
     prefetch(pk, int(pk[H_CELLS]) + c)
 
 
 @numba.njit(cache=True, inline="always")
-def _pose_prefetch_records(pk, ty, roll, yaw, right, nf):
+def _pose_prefetch_records(pk, i0, i1, i2, c, nf):
     """Prefetch the valid flag and first ``nf`` fields at the 8 corners of the slots in the
-    pose's cell mask (read from the cache after `_pose_prefetch_mask`)."""
-    i0, i1, i2, _, _, _, _, mask = _pose_cell(pk, ty, roll, yaw, right)
+    mask of the pose cell (i0, i1, i2), flat index ``c`` (the mask is read from the cache
+    after `_pose_prefetch_mask`)."""
+    mask = _cell_mask(pk, c)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
     step = int(pk[H_NSLOT]) * (1 + NFIELD)
     q = int(pk[H_V]) + node * step
@@ -609,10 +607,12 @@ def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
 
 
 @numba.njit(cache=True, inline="always")
-def _geometry(pk, ty, roll, yaw, right, nan_outside, nf, fill, out, valid):
-    """`geometry_point` for the first ``nf`` fields; the rows of invalid slots are set to NaN
-    when ``fill``, else left as they are (the forces path reads valid rows only)."""
-    i0, i1, i2, t0, t1, t2, outside, mask = _pose_cell(pk, ty, roll, yaw, right)
+def _geometry(pk, located, right, nan_outside, nf, fill, out, valid):
+    """`geometry_point` for the first ``nf`` fields of the pose ``located`` by `_pose_locate`;
+    the rows of invalid slots are set to NaN when ``fill``, else left as they are (the forces
+    path reads valid rows only)."""
+    i0, i1, i2, t0, t1, t2, outside, c = located
+    mask = _cell_mask(pk, c)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
     blank = outside and nan_outside
     bits = 0  # the valid slots, written to ``valid`` once at the end
@@ -650,25 +650,66 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
     although some corner holds a contact (a contact that changes slot inside the cell, at a
     jump), the slot with the largest weight is used: a pose never loses all its contacts.
     """
-    return _geometry(borrow(pk), ty, roll, yaw, right, nan_outside, NFIELD, True, out, valid)
+    pk = borrow(pk)
+    return _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside, NFIELD,
+                     True, out, valid)
 
 
 @numba.njit(cache=True)
 def geometry_kernel(pk, ty, roll, yaw, right, nan_outside, out, valid, outside):
     """Batch `geometry_point`: poses (n,), ``out`` (n, nslot, NFIELD), ``valid`` (n, nslot)."""
+    _geometry_pipeline(pk, ty, roll, yaw, right, nan_outside, out, valid, outside,
+                       np.empty((_RING, 4), dtype=np.int64), np.empty((_RING, 3)),
+                       np.empty(_RING, dtype=np.bool_))
+
+
+@numba.njit(cache=True)
+def _geometry_pipeline(pk, ty, roll, yaw, right, nan_outside, out, valid, outside, cells,
+                       fracs, flags):
+    """`geometry_kernel` with its ring of located poses (`_locate_ahead`), prefetched as in
+    `forces_kernel`."""
     pk = borrow(pk)
-    out, valid = borrow(out), borrow(valid)
+    out, valid, outside = borrow(out), borrow(valid), borrow(outside)
+    cells, fracs, flags = borrow(cells), borrow(fracs), borrow(flags)
     n = ty.shape[0]
-    for i in range(n + 2 * _POSE_AHEAD):  # prefetched as in `forces_kernel`
+    for i in range(n + 2 * _POSE_AHEAD):
         if i < n:
-            _pose_prefetch_mask(pk, ty[i], roll[i], yaw[i], right)
+            _locate_ahead(pk, ty[i], roll[i], yaw[i], right, cells, fracs, flags, i)
         i1 = i - _POSE_AHEAD
         if 0 <= i1 < n:
-            _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, NFIELD)
+            r = i1 & (_RING - 1)
+            _pose_prefetch_records(pk, cells[r, 0], cells[r, 1], cells[r, 2], cells[r, 3],
+                                   NFIELD)
         k = i - 2 * _POSE_AHEAD
         if k >= 0:
-            outside[k] = geometry_point(pk, ty[k], roll[k], yaw[k], right, nan_outside, out[k],
-                                        valid[k])
+            outside[k] = _geometry(pk, _located(cells, fracs, flags, k), right, nan_outside,
+                                   NFIELD, True, out[k], valid[k])
+
+
+@numba.njit(cache=True, inline="always")
+def _locate_ahead(pk, ty, roll, yaw, right, cells, fracs, flags, i):
+    """Locate pose ``i`` into ring slot i mod _RING (cells: i0, i1, i2, flat cell; fracs;
+    outside flags) and prefetch its cell mask: the later stages of a pipeline read the ring
+    instead of locating the pose again."""
+    r = i & (_RING - 1)
+    i0, i1, i2, t0, t1, t2, o, c = _pose_locate(pk, ty, roll, yaw, right)
+    cells[r, 0] = i0
+    cells[r, 1] = i1
+    cells[r, 2] = i2
+    cells[r, 3] = c
+    fracs[r, 0] = t0
+    fracs[r, 1] = t1
+    fracs[r, 2] = t2
+    flags[r] = o
+    _pose_prefetch_mask(pk, c)
+
+
+@numba.njit(cache=True, inline="always")
+def _located(cells, fracs, flags, k):
+    """Pose k's `_pose_locate` tuple from the ring of `_locate_ahead`."""
+    r = k & (_RING - 1)
+    return (cells[r, 0], cells[r, 1], cells[r, 2], fracs[r, 0], fracs[r, 1], fracs[r, 2],
+            flags[r], cells[r, 3])
 
 
 @numba.njit(cache=True, inline="always")
@@ -853,8 +894,8 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     Returns ``outside`` (pose).
     """
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
-    outside = _geometry(pk, ty, roll, yaw, right, nan_outside, _NF_FORCES, False, geo,
-                        valid)
+    outside = _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside,
+                        _NF_FORCES, False, geo, valid)
     delta = _approach(geo, valid, load, load_is_approach)
     side = -1.0 if right else 1.0
     d0, d1, d2 = _creep_strides(pk)
@@ -893,27 +934,32 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
                      nan_outside, out, res, valid, outside, creep_outside,
                      np.empty((nslot, NFIELD)), np.zeros((_RING, nslot), dtype=np.int64),
-                     np.zeros((_RING, nslot, 7)), np.empty(_RING))
+                     np.zeros((_RING, nslot, 7)), np.empty(_RING),
+                     np.empty((_RING, 4), dtype=np.int64), np.empty((_RING, 3)),
+                     np.empty(_RING, dtype=np.bool_))
 
 
 @numba.njit(cache=True)
 def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
-                     nan_outside, out, res, valid, outside, creep_outside, geo, cell, rec, delta):
+                     nan_outside, out, res, valid, outside, creep_outside, geo, cell, rec, delta,
+                     cells, fracs, flags):
     """`forces_kernel` with its work arrays (held by the caller, so borrowed here: the slices
-    the contact stage takes of them count no references)."""
+    the contact stage takes of them count no references) and its ring of located poses
+    (`_locate_ahead`: each pose located once, not once per stage)."""
     pk = borrow(pk)
     ty, roll, yaw, load, res, outside = borrow(ty), borrow(roll), borrow(yaw), borrow(load), \
         borrow(res), borrow(outside)
     xi, eta, phi, mu = borrow(xi), borrow(eta), borrow(phi), borrow(mu)
     out, valid, creep_outside = borrow(out), borrow(valid), borrow(creep_outside)
     geo, cell, rec, delta = borrow(geo), borrow(cell), borrow(rec), borrow(delta)
+    cells, fracs, flags = borrow(cells), borrow(fracs), borrow(flags)
     nslot = int(pk[H_NSLOT])
     d0, d1, d2 = _creep_strides(pk)
     side = -1.0 if right else 1.0
     n = ty.shape[0]
     for i in range(n + 2 * _POSE_AHEAD + _AHEAD):
         if i < n:
-            _pose_prefetch_mask(pk, ty[i], roll[i], yaw[i], right)
+            _locate_ahead(pk, ty[i], roll[i], yaw[i], right, cells, fracs, flags, i)
             row = i * nslot * NFORCE
             for e in range(0, nslot * NFORCE, 8):
                 prefetch_write(out, row + e)
@@ -930,12 +976,14 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
             prefetch_l1(mu, ahead)
         i1 = i - _POSE_AHEAD
         if 0 <= i1 < n:
-            _pose_prefetch_records(pk, ty[i1], roll[i1], yaw[i1], right, _NF_FORCES)
+            r = i1 & (_RING - 1)
+            _pose_prefetch_records(pk, cells[r, 0], cells[r, 1], cells[r, 2], cells[r, 3],
+                                   _NF_FORCES)
         k = i - 2 * _POSE_AHEAD
         if 0 <= k < n:
             r = k & (_RING - 1)
             v = valid[k]
-            outside[k] = _geometry(pk, ty[k], roll[k], yaw[k], right, nan_outside,
+            outside[k] = _geometry(pk, _located(cells, fracs, flags, k), right, nan_outside,
                                    _NF_FORCES, False, geo, v)
             delta[r] = _approach(geo, v, load[k], load_is_approach)
             for s in range(nslot):
