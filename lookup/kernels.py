@@ -922,8 +922,9 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     ``outside`` (n,) and ``creep_outside`` (n, nslot) bool.
 
     Same arithmetic as `forces_point` (bit for bit), software-pipelined: the input lines of
-    pose k + 76 are prefetched (11-13 % off 200 000 poses), the cell mask and output lines of
-    pose k + 2 _POSE_AHEAD + _AHEAD, then the records of the slots in the mask of pose
+    pose k + 76 are prefetched (11-13 % off 200 000 poses), pose k + 2 _POSE_AHEAD + _AHEAD
+    is located (once: the later stages read the ring of `_locate_ahead`) and its cell mask and
+    output lines are prefetched, then the records of the slots in the mask of pose
     k + _POSE_AHEAD + _AHEAD; pose k + _AHEAD goes through geometry, load sharing and Hertz,
     and the creep-table lines of its contacts are prefetched; pose k gets its creep forces and
     resultant. (With the slot's flag and fields in one record and the prefetch guided by the
