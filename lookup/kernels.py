@@ -166,6 +166,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     flags = np.asarray(valid, dtype=bool).astype(np.float64)[..., None]
     records = np.concatenate([flags, values], axis=-1)  # a slot's flag and fields: one read
     f32 = np.zeros(2 * (np.size(F) // 2 + 1), dtype=np.float32)  # >= 1 closing zero
+    if np.any(np.abs(np.asarray(F, dtype=np.float64)) > np.finfo(np.float32).max):
+        raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
     f32[:np.size(F)] = np.ravel(F)
     parts = [*axes[:3], records, cell_masks(valid), *axes[3:], f32.view(np.float64)]
     keys = [H_TY, H_ROLL, H_YAW, H_V, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]

@@ -48,6 +48,10 @@ def test_pack_refuses_inconsistent_parts():
     p["F"] = p["F"][:, :-1]
     with pytest.raises(ValueError, match="creep F"):
         kernels.pack(**p, creep_scale=3.0, G=8e10)
+    p = _parts(np.random.default_rng(3))
+    p["F"][1, 2, 0, 3, 1] = 1e39  # finite in float64, not in the block's float32
+    with pytest.raises(ValueError, match="not finite in float32"):
+        kernels.pack(**p, creep_scale=3.0, G=8e10)
 
 
 @numba.njit
