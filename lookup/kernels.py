@@ -272,8 +272,8 @@ def locate(pk, off, n, inv_h, x):
 def _locate_inner(pk, off, n, inv_h, x):
     """`locate` on a creep axis s, t or sigma (n >= 2 nodes) of a coordinate that cannot leave
     it: the format makes these axes span the coordinates' whole ranges [0, 1], [0, 1], [-1, 1]
-    (to 1e-12, so t may leave [0, 1] by as much), hence no clamp and no flag (creep lookup
-    42 -> 39 ns per random query). Returns (i, t); NaN gives cell 0 and t = NaN."""
+    (to 1e-12, so t may leave [0, 1] by as much), hence no clamp and no flag (3 % off the
+    creep lookup). Returns (i, t); NaN gives cell 0 and t = NaN."""
     if inv_h > 0.0:
         u = (x - load(pk, off)) * inv_h
         i = min(int(u), n - 2) if u >= 0.0 else 0  # not int(NaN)

@@ -305,6 +305,19 @@ def test_creep_full_sliding_limit_and_nodes(table):
     assert fx2 == -fx
 
 
+def test_creep_point_turns_a_nan_creepage_into_nan_forces(table):
+    """Inside numba code nothing validates: a NaN reduced creepage reaches the cell search of
+    s, t, sigma (no clamp there), which must give NaN forces from cell 0, not a read outside
+    the table; the same query with the NaN replaced is finite."""
+    from lookup.kernels import creep_point
+
+    pk = table.kernel_args()
+    for u in ([math.nan, 0.1, 0.1], [0.1, math.nan, 0.1], [0.1, 0.1, math.nan]):
+        fx, fy, mz, outside = creep_point(pk, 1.0, *u)
+        assert math.isnan(fx) and math.isnan(fy) and math.isnan(mz) and not outside
+    assert all(math.isfinite(v) for v in creep_point(pk, 1.0, 0.1, 0.1, 0.1)[:3])
+
+
 # -- out of range -----------------------------------------------------------------------------
 def test_outside_raise_is_default_and_names_the_axis(table):
     with pytest.raises(OutsideTableError, match=r"ty = 0\.02"):
