@@ -24,10 +24,10 @@ prove non-negative). The kernels compute their flat indices from located cells, 
 never negative; no bounds check either way (numba has none by default). Measured on the creep
 lookup (48 table reads per query): 44 -> 35 ns per query in cache, 65-80 -> 50-60 ns random.
 
-``blend_rows(src, q, w, scale, dst, s, nf)``: the trilinear combination of 8 pose records into
-row ``s`` of ``dst``, four fields per instruction (`blend4`: explicit <4 x double> loads,
-products and the same summation tree as the scalar code, so the same bits; numba's own
-vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
+``blend_rows(src, q, w, scale, dst, s, col, nf)``: the trilinear combination of 8 pose records
+into row ``s`` of ``dst`` from column ``col``, four fields per instruction (`blend4`: explicit
+<4 x double> loads, products and the same summation tree as the scalar code, so the same bits;
+numba's own vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
 
 ``blend_pairs(src, q, w, t)``: the creep table's 8 corner groups interpolated along sigma and
 combined, its 3 outputs in one <4 x double> (creep lookup in cache 35 -> 28 ns per query), from
@@ -197,12 +197,12 @@ def blend4(typingctx, src, q, f, w, scale, dst, o):
     return sig, codegen
 
 
-def blend_rows(src, q, w, scale, dst, s, nf):
-    """``dst[s, f] = scale * sum_c w[c] src.flat[q[c] + f]`` for f < nf: the trilinear
+def blend_rows(src, q, w, scale, dst, s, col, nf):
+    """``dst[s, col + f] = scale * sum_c w[c] src.flat[q[c] + f]`` for f < nf: the trilinear
     combination of 8 records (`blend4`, four fields at a time, on a C-contiguous ``dst``; the
     same bits as the scalar loop, which other layouts take)."""
     for f in range(nf):
-        dst[s, f] = _tree(src, q, w, f) * scale
+        dst[s, col + f] = _tree(src, q, w, f) * scale
 
 
 @numba.njit(inline="always")
@@ -214,20 +214,20 @@ def _tree(src, q, w, f):
 
 
 @overload(blend_rows, inline="always")
-def _blend_rows(src, q, w, scale, dst, s, nf):
+def _blend_rows(src, q, w, scale, dst, s, col, nf):
     if isinstance(dst, numba.types.Array) and dst.layout == "C" and src.layout == "C":
-        def impl(src, q, w, scale, dst, s, nf):
-            row = s * dst.shape[1]
+        def impl(src, q, w, scale, dst, s, col, nf):
+            row = s * dst.shape[1] + col
             nv = nf // _LANES
             for k in range(nv):
                 blend4(src, q, k * _LANES, w, scale, dst, row + k * _LANES)
             for f in range(nv * _LANES, nf):
-                dst[s, f] = _tree(src, q, w, f) * scale
+                dst[s, col + f] = _tree(src, q, w, f) * scale
         return impl
 
-    def scalar(src, q, w, scale, dst, s, nf):
+    def scalar(src, q, w, scale, dst, s, col, nf):
         for f in range(nf):
-            dst[s, f] = _tree(src, q, w, f) * scale
+            dst[s, col + f] = _tree(src, q, w, f) * scale
     return scalar
 
 

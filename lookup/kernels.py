@@ -1,16 +1,18 @@
 """Numba kernels of the runtime: plain functions on one packed array (``@njit(cache=True)``).
 
 They take the table as one C-contiguous float64 array, ``pk = Table.kernel_args()`` (built by
-`pack`): a header of `HEADER` words, then the pose axes, the pose records (valid flag and
-fields), the per-cell slot masks, the creep axes and the creep forces. One array and not a
+`pack`): a header of `HEADER` words, then the pose axes, the pose records (in two blocks), the
+per-cell slot masks, the creep axes and the creep forces. One array and not a
 tuple of arrays: numba increments and decrements (atomically) the reference count of every
 array an inlined kernel takes out of a tuple, which cost more than the interpolation itself (with
 `lookup.intrinsics.borrow`, creep lookup 106 -> 65 ns per random query); and the same block
 serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
 
     pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
-    pose records [ty, roll, yaw, slot, 1 + field]   word 0: valid flag, 1.0 where the slot
-                                    holds a contact; words 1..: `lookup.format.POSE_FIELD_NAMES`
+    pose records A [ty, roll, yaw, slot, 12]    the first 12 `lookup.format.POSE_FIELD_NAMES`
+                                    (those forces read), k_hertz = 0 where the slot holds no
+                                    contact (its valid flag)
+    pose records B [ty, roll, yaw, slot, 8]     the other 7 fields and a zero word
     cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
     creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
     creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain, float32,
@@ -96,15 +98,18 @@ _NEWTON_MAXITER = 100
 
 # -- the packed table ----------------------------------------------------------------------------
 #: Version of the packed layout (header word 0); `lookup.cabi` checks it.
-PACK_VERSION = 3
+PACK_VERSION = 4
 #: Header words (float64 each; counts and offsets are exact integers).
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
 H_INVH = 12  # 7 words: 1/step of ty, roll, yaw, ln(a/b), s, t, sigma (0: not uniform)
-H_TY, H_ROLL, H_YAW, H_P, H_V, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets (H_V = H_P + 1)
+H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets
 H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the float32 block)
 H_LENGTH = 30  # total length of the packed array
 HEADER = 32
+#: Words per slot record in pose block A (the forces' fields) and block B (the others).
+RECORD_A, RECORD_B = 12, 8
+assert RECORD_A == _NF_FORCES and _K < RECORD_A and NFIELD - RECORD_A < RECORD_B
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
 
@@ -163,14 +168,19 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         raise ValueError(f"creep F {np.shape(F)}, axes give {(nab, ns, nt, nsig, 3)}")
     if ns < 2 or nt < 2 or nsig < 2:
         raise ValueError("the creep axes s, t, sigma need two nodes at least")
-    flags = np.asarray(valid, dtype=bool).astype(np.float64)[..., None]
-    records = np.concatenate([flags, values], axis=-1)  # a slot's flag and fields: one read
+    valid = np.asarray(valid, dtype=bool)
+    if np.any(valid & (values[..., _K] == 0.0)):
+        raise ValueError("pose k_hertz = 0 where valid: the packed block marks empty slots so")
+    rec_a = values[..., :RECORD_A].copy()  # a slot's fields the forces read and its flag
+    rec_a[..., _K] = np.where(valid, values[..., _K], 0.0)
+    rec_b = np.zeros(values.shape[:4] + (RECORD_B,))
+    rec_b[..., :NFIELD - RECORD_A] = values[..., RECORD_A:]
     f32 = np.zeros(2 * (np.size(F) // 2 + 1), dtype=np.float32)  # >= 1 closing zero
     if np.any(np.abs(np.asarray(F, dtype=np.float64)) > np.finfo(np.float32).max):
         raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
     f32[:np.size(F)] = np.ravel(F)
-    parts = [*axes[:3], records, cell_masks(valid), *axes[3:], f32.view(np.float64)]
-    keys = [H_TY, H_ROLL, H_YAW, H_V, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
+    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], f32.view(np.float64)]
+    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
                                                                     nyaw, nslot, NFIELD)
@@ -178,30 +188,37 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     head[H_INVH:H_INVH + 7] = [_inv_step(a) for a in axes]
     off = HEADER
     for key, part in zip(keys, parts, strict=True):
+        off = -(-off // 8) * 8  # each part starts on a 64-byte line
         head[key] = off
         off += part.size
-    head[H_P] = head[H_V] + 1
     head[H_LENGTH] = off
-    out = np.concatenate([head] + [p.ravel() for p in parts])
+    buf = np.empty(off + 8)
+    first = (-buf.ctypes.data % 64) // 8  # numpy aligns to 16 bytes: align the block to 64
+    out = buf[first:first + off]
+    out[:] = 0.0
+    out[:HEADER] = head
+    for key, part in zip(keys, parts, strict=True):
+        out[int(head[key]):int(head[key]) + part.size] = part.ravel()
     out.setflags(write=False)
     return out
 
 
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
-    """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``;
-    ``values`` and ``valid`` are strided views of the pose records, ``F`` is float32)."""
+    """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``,
+    ``records_a`` and ``records_b``; ``F`` is float32); ``values`` (the pose fields of both
+    record blocks) and ``valid`` (k_hertz != 0) are new arrays."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
                                    ("sigma", H_NSIGMA))}
     p3 = (n["ty"], n["roll"], n["yaw"])
     shapes = {
         "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
-        "records": p3 + (n["slot"], 1 + NFIELD),
+        "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
         "cells": tuple(max(m - 1, 1) for m in p3),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
         "F": (n["ab"], n["s"], n["t"], n["sigma"], 3),
     }  # fmt: skip
-    heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records=H_V, cells=H_CELLS,
+    heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
                  log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F=H_F)
     out = {}
     for name, shape in shapes.items():
@@ -211,9 +228,9 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
             out[name] = pk[off:].view(np.float32)[:size].reshape(shape)
         else:
             out[name] = pk[off:off + size].reshape(shape)
-    records = out.pop("records")
-    out["valid"] = records[..., 0]
-    out["values"] = records[..., 1:]
+    a, b = out["records_a"], out["records_b"]
+    out["valid"] = a[..., _K] != 0.0
+    out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
     return out
 
 
@@ -520,33 +537,39 @@ def _pose_prefetch_mask(pk, c):
 
 @numba.njit(cache=True, inline="always")
 def _pose_prefetch_records(pk, i0, i1, i2, c, nf):
-    """Prefetch the valid flag and first ``nf`` fields at the 8 corners of the slots in the
-    mask of the pose cell (i0, i1, i2), flat index ``c`` (the mask is read from the cache
-    after `_pose_prefetch_mask`)."""
+    """Prefetch the records at the 8 corners of the slots in the mask of the pose cell
+    (i0, i1, i2), flat index ``c`` (the mask is read from the cache after
+    `_pose_prefetch_mask`): block A, and block B too when ``nf`` > RECORD_A."""
     mask = _cell_mask(pk, c)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
-    step = int(pk[H_NSLOT]) * (1 + NFIELD)
-    q = int(pk[H_V]) + node * step
-    d0 = s0 * step
-    d1 = s1 * step
-    d2 = s2 * step
-    for s in range(int(pk[H_NSLOT])):
+    nslot = int(pk[H_NSLOT])
+    for s in range(nslot):
         if (mask >> s) & 1:
-            p = q + s * (1 + NFIELD)
-            for _ in range(2):  # the two yaw layers
-                _prefetch_span(pk, p, nf)
-                _prefetch_span(pk, p + d0, nf)
-                _prefetch_span(pk, p + d1, nf)
-                _prefetch_span(pk, p + d0 + d1, nf)
-                p += d2
+            _prefetch_corners(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, node, s0, s1,
+                              s2, RECORD_A)
+            if nf > RECORD_A:
+                _prefetch_corners(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, node, s0,
+                                  s1, s2, RECORD_B)
+
+
+@numba.njit(cache=True, inline="always")
+def _prefetch_corners(pk, o, step, node, s0, s1, s2, m):
+    """Prefetch the m-word records at pk[o + corner node * step] of the 8 corners."""
+    p = o + node * step
+    for _ in range(2):  # the two yaw layers
+        _prefetch_span(pk, p, m)
+        _prefetch_span(pk, p + s0 * step, m)
+        _prefetch_span(pk, p + s1 * step, m)
+        _prefetch_span(pk, p + (s0 + s1) * step, m)
+        p += s2 * step
 
 
 @numba.njit(cache=True, inline="always")
 def _prefetch_span(pk, p, m):
-    """Prefetch the lines of pk[p:p + m + 1] (a line is 8 words)."""
+    """Prefetch the lines of pk[p:p + m] (a line is 8 words)."""
     for e in range(0, m, 8):
         prefetch(pk, p + e)
-    prefetch(pk, p + m)
+    prefetch(pk, p + m - 1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -565,8 +588,8 @@ def _pose_steps(pk, i0, i1, i2):
 def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
     """Trilinear weights of slot ``s`` at the 8 corners, zero where the slot holds no contact:
     (weights, node indices, first valid node or -1, total weight of the valid corners)."""
-    rec = int(pk[H_NSLOT]) * (1 + NFIELD)  # node stride
-    oV = int(pk[H_V]) + s * (1 + NFIELD)
+    rec = int(pk[H_NSLOT]) * RECORD_A  # node stride
+    oV = int(pk[H_A]) + s * RECORD_A + _K  # k_hertz: 0 where the slot holds no contact
     u0 = 1.0 - t0
     u1 = 1.0 - t1
     u2 = 1.0 - t2
@@ -592,20 +615,29 @@ def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
 @numba.njit(cache=True, inline="always")
 def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
     """The first ``nf`` fields of slot ``s``: sum of w P over the corners / wv into out[s]
-    (corners without the slot read node ``ref`` with weight 0: no NaN enters)."""
-    step = int(pk[H_NSLOT]) * (1 + NFIELD)
-    o = int(pk[H_P]) + s * (1 + NFIELD)
-    q0 = o + (j[0] if v[0] else ref) * step
-    q1 = o + (j[1] if v[1] else ref) * step
-    q2 = o + (j[2] if v[2] else ref) * step
-    q3 = o + (j[3] if v[3] else ref) * step
-    q4 = o + (j[4] if v[4] else ref) * step
-    q5 = o + (j[5] if v[5] else ref) * step
-    q6 = o + (j[6] if v[6] else ref) * step
-    q7 = o + (j[7] if v[7] else ref) * step
-    blend_rows(pk, (q0, q1, q2, q3, q4, q5, q6, q7), w, 1.0 / wv, out, s, nf)
+    (corners without the slot read node ``ref`` with weight 0: no NaN enters), from record
+    block A and, when ``nf`` > RECORD_A, block B."""
+    n = (j[0] if v[0] else ref, j[1] if v[1] else ref, j[2] if v[2] else ref,
+         j[3] if v[3] else ref, j[4] if v[4] else ref, j[5] if v[5] else ref,
+         j[6] if v[6] else ref, j[7] if v[7] else ref)
+    nslot = int(pk[H_NSLOT])
+    scale = 1.0 / wv
+    _blend_block(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, n, w, scale, out, s, 0,
+                 min(nf, RECORD_A))
+    if nf > RECORD_A:
+        _blend_block(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, n, w, scale, out, s,
+                     RECORD_A, nf - RECORD_A)
     if right:
         out[s, _YC] = -out[s, _YC]
+
+
+@numba.njit(cache=True, inline="always")
+def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
+    """`lookup.intrinsics.blend_rows` of the records pk[o + n[c] step] of the 8 corner nodes
+    ``n`` into out[s, col:col + nf]."""
+    blend_rows(pk, (o + n[0] * step, o + n[1] * step, o + n[2] * step, o + n[3] * step,
+                    o + n[4] * step, o + n[5] * step, o + n[6] * step, o + n[7] * step),
+               w, scale, out, s, col, nf)
 
 
 @numba.njit(cache=True, inline="always")
@@ -931,7 +963,8 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     and the creep-table lines of its contacts are prefetched; pose k gets its creep forces and
     resultant. (With the slot's flag and fields in one record and the prefetch guided by the
     mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
-    separate flag and field arrays cost more than it saved.)
+    separate flag and field arrays cost more than it saved. The forces read record block A
+    only: 12 words per corner and slot instead of 20, 7 % off random poses.)
     """
     nslot = int(pk[H_NSLOT])
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,

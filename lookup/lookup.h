@@ -16,7 +16,7 @@
 #define LOOKUP_H
 
 /* packed table (lookup.kernels): header words, read with (long)pk[LOOKUP_H_...] */
-#define LOOKUP_PACK_VERSION 3
+#define LOOKUP_PACK_VERSION 4
 #define LOOKUP_HEADER 32
 #define LOOKUP_H_VERSION 0
 #define LOOKUP_H_NSLOT 4

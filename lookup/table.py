@@ -191,10 +191,15 @@ class Table:
             raise TableError(f"{where}: {self.nslot} slots, the runtime holds {kernels.MAX_SLOTS}")
         self._pk = kernels.pack(self.ty, self.roll, self.yaw, values, valid != 0, self.log_ab,
                                 self.s, self.t, self.sigma, F, self.creep_scale, self.G)
-        parts = kernels.unpack(self._pk)  # read-only views, no second copy
-        self.pose_values: np.ndarray = parts["values"]  # (ty, roll, yaw, slot, field)
-        self.pose_valid: np.ndarray = parts["valid"] != 0  # (ty, roll, yaw, slot) bool
-        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32
+        parts = kernels.unpack(self._pk)
+        self.pose_valid: np.ndarray = parts["valid"]  # (ty, roll, yaw, slot) bool
+        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, a view of the block
+
+    @property
+    def pose_values(self) -> np.ndarray:
+        """The pose fields (ty, roll, yaw, slot, field) in `lookup.format.POSE_FIELD_NAMES`
+        order, as packed (a new array from the block's two record blocks on each call)."""
+        return kernels.unpack(self._pk)["values"]
 
     # -- plain data for numba ------------------------------------------------------------------
     def kernel_args(self) -> np.ndarray:

@@ -12,6 +12,7 @@ def _args(valid):
     roll = np.array([0.0, 1e-3])
     yaw = np.array([0.0])
     P = np.zeros((2, 2, 1, 3, NFIELD))
+    P[..., POSE_FIELD_INDEX["k_hertz"]] = 1e10  # nonzero where valid (the block's flag)
     for s in range(3):
         P[..., s, POSE_FIELD_INDEX["gamma"]] = 0.1 * (s + 1)  # slot s: gamma = 0.1 (s + 1)
     s, t, sigma = np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([-1.0, 1.0])

@@ -24,6 +24,8 @@ def test_pack_unpack_round_trip_and_read_only():
     pk = kernels.pack(**p, creep_scale=3.0, G=8e10)
     got = kernels.unpack(pk)
     p["F"] = p["F"].astype(np.float32)  # the block holds the creep forces in float32
+    k = kernels.POSE_FIELD_INDEX["k_hertz"]
+    p["values"][..., k][~p["valid"]] = 0.0  # the block marks an empty slot by k_hertz = 0
     for name, want in p.items():
         np.testing.assert_array_equal(got[name] != 0 if name == "valid" else got[name], want)
     assert got["F"].dtype == np.float32
@@ -31,6 +33,7 @@ def test_pack_unpack_round_trip_and_read_only():
     assert (pk[kernels.H_SCALE], pk[kernels.H_G], kernels.slot_count(pk)) == (3.0, 8e10, 3)
     with pytest.raises(ValueError):
         pk[0] = 2.0  # the kernels rely on the block not changing under them
+    assert pk.ctypes.data % 64 == 0 and pk[kernels.H_A] % 8 == 0  # records start on lines
 
 
 def test_cell_masks_are_the_slots_at_the_eight_corners():
@@ -47,6 +50,11 @@ def test_pack_refuses_inconsistent_parts():
     p = _parts(np.random.default_rng(3))
     p["F"] = p["F"][:, :-1]
     with pytest.raises(ValueError, match="creep F"):
+        kernels.pack(**p, creep_scale=3.0, G=8e10)
+    p = _parts(np.random.default_rng(3))
+    p["values"][0, 0, 0, 0, kernels.POSE_FIELD_INDEX["k_hertz"]] = 0.0
+    p["valid"][0, 0, 0, 0] = True
+    with pytest.raises(ValueError, match="k_hertz = 0 where valid"):
         kernels.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
     p["F"][1, 2, 0, 3, 1] = 1e39  # finite in float64, not in the block's float32
@@ -69,16 +77,16 @@ def test_borrow_views_contiguous_arrays_and_passes_others():
 
 
 @numba.njit
-def _blend(src, q, w, scale, dst, s, nf):
+def _blend(src, q, w, scale, dst, s, col, nf):
     blend_rows(src, (q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]),
-               (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), scale, dst, s, nf)
+               (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), scale, dst, s, col, nf)
 
 
 @pytest.mark.parametrize("nf", [1, 4, 11, 12, 19])
 def test_blend_rows_gives_the_bits_of_the_scalar_tree(nf):
     """The 4-wide blend (C-contiguous rows) and the scalar loop (strided rows) both equal the
-    scalar tree ((w0 p0 + w1 p1) + (w2 p2 + w3 p3)) + ((w4 p4 + ...)) times scale, bit for bit;
-    fields beyond nf are not written."""
+    scalar tree ((w0 p0 + w1 p1) + (w2 p2 + w3 p3)) + ((w4 p4 + ...)) times scale, bit for bit,
+    into columns col .. col + nf - 1; the other columns are not written."""
     rng = np.random.default_rng(4)
     src = rng.normal(size=400)
     q = rng.integers(0, 400 - 19, 8)
@@ -88,10 +96,12 @@ def test_blend_rows_gives_the_bits_of_the_scalar_tree(nf):
     for f in range(nf):
         p = src[q + f] * w
         want[f] = (((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7]))) * scale
-    for dst in (np.full((3, 19), 7.0), np.full((3, 38), 7.0)[:, ::2]):
-        _blend(src, q, w, scale, dst, 1, nf)
-        np.testing.assert_array_equal(dst[1, :nf], want)
-        assert (dst[1, nf:] == 7.0).all() and (dst[[0, 2]] == 7.0).all()
+    for col in (0, 19 - nf):
+        for dst in (np.full((3, 19), 7.0), np.full((3, 38), 7.0)[:, ::2]):
+            _blend(src, q, w, scale, dst, 1, col, nf)
+            np.testing.assert_array_equal(dst[1, col:col + nf], want)
+            assert (np.delete(dst[1], np.s_[col:col + nf]) == 7.0).all()
+            assert (dst[[0, 2]] == 7.0).all()
 
 
 @numba.njit
