@@ -272,17 +272,24 @@ def locate(pk, off, n, inv_h, x):
     if inv_h > 0.0:  # the cell may be off by one next to a node (rounding): t is then 1 or 0
         i = min(int((x - x0) * inv_h), n - 2)  # to 1e-12, which keeps nodes exact
     else:
-        lo = 0
-        hi = n - 1
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if load(pk, off + mid) <= x:
-                lo = mid
-            else:
-                hi = mid
-        i = lo
+        i = _bisect(pk, off, n, x)
     a = load(pk, off + i)
     return i, (x - a) / (load(pk, off + i + 1) - a), outside
+
+
+@numba.njit(cache=True, inline="always")
+def _bisect(pk, off, n, x):
+    """The cell of ``x`` on the increasing axis ``pk[off:off + n]`` by bisection: the largest
+    i <= n - 2 with axis[i] <= x (0 if there is none, or for NaN)."""
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if load(pk, off + mid) <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 @numba.njit(cache=True, inline="always")
@@ -295,15 +302,7 @@ def _locate_inner(pk, off, n, inv_h, x):
         u = (x - load(pk, off)) * inv_h
         i = min(int(u), n - 2) if u >= 0.0 else 0  # not int(NaN)
     else:
-        lo = 0
-        hi = n - 1
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if load(pk, off + mid) <= x:
-                lo = mid
-            else:
-                hi = mid
-        i = lo
+        i = _bisect(pk, off, n, x)
     a = load(pk, off + i)
     return i, (x - a) / (load(pk, off + i + 1) - a)
 
