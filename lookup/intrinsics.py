@@ -12,7 +12,8 @@ array, which a kernel call always does.
 k + D will read, so the random reads of a large table overlap instead of stalling one after the
 other. A prefetch never faults. Locality 2, x86 ``prefetcht1``: into L2, which holds more
 misses in flight than L1 (forces 10 % faster than with ``prefetcht0``); ``prefetch_l1``
-(``prefetcht0``) serves `creep_kernel`, 6 % faster with it.
+(``prefetcht0``) serves `creep_kernel` (6 % faster with it on float64 creep nodes; on the
+float32 nodes both levels measure the same).
 
 ``prefetch_write(array, index)``: the same for a line about to be written (``prefetchw``, into
 L1 in exclusive state): `forces_kernel` fetches each pose's 8 output lines 12 poses ahead
@@ -146,6 +147,20 @@ def _float32_words(a):
 
 
 _LANES = 4
+_VEC = ir.VectorType(ir.DoubleType(), _LANES)
+
+
+def _splat(builder, x):
+    """The <4 x double> with every lane the double ``x``."""
+    undef = ir.Constant(_VEC, ir.Undefined)
+    zeros = ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES)
+    return builder.shuffle_vector(builder.insert_element(undef, x, _I32(0)), undef, zeros)
+
+
+def _tree8(builder, t):
+    """((t0 + t1) + (t2 + t3)) + ((t4 + t5) + (t6 + t7)): the scalar code's summation order."""
+    add = builder.fadd
+    return add(add(add(t[0], t[1]), add(t[2], t[3])), add(add(t[4], t[5]), add(t[6], t[7])))
 
 
 @intrinsic
@@ -167,31 +182,20 @@ def blend4(typingctx, src, q, f, w, scale, dst, o):
         src_t, q_t, f_t, w_t, scale_t, dst_t, o_t = signature.args
         a_src = context.make_array(src_t)(context, builder, args[0])
         a_dst = context.make_array(dst_t)(context, builder, args[5])
-        dbl = ir.DoubleType()
-        vec = ir.VectorType(dbl, _LANES)
-        zeros = ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES)
-        undef = ir.Constant(vec, ir.Undefined)
-
-        def splat(x):
-            return builder.shuffle_vector(builder.insert_element(undef, x, _I32(0)), undef, zeros)
-
         fi = context.cast(builder, args[2], f_t, numba.types.intp)
         terms = []
         for c in range(8):
             qc = context.cast(builder, builder.extract_value(args[1], c), q_t.dtype,
                               numba.types.intp)
             ptr = builder.gep(a_src.data, [builder.add(qc, fi)], inbounds=True)
-            v = builder.load(builder.bitcast(ptr, vec.as_pointer()), align=8)
+            v = builder.load(builder.bitcast(ptr, _VEC.as_pointer()), align=8)
             wc = context.cast(builder, builder.extract_value(args[3], c), w_t.dtype, f64)
-            terms.append(builder.fmul(splat(wc), v))
-        t = terms
-        total = builder.fadd(builder.fadd(builder.fadd(t[0], t[1]), builder.fadd(t[2], t[3])),
-                             builder.fadd(builder.fadd(t[4], t[5]), builder.fadd(t[6], t[7])))
+            terms.append(builder.fmul(_splat(builder, wc), v))
         s = context.cast(builder, args[4], scale_t, f64)
         oi = context.cast(builder, args[6], o_t, numba.types.intp)
         ptr = builder.gep(a_dst.data, [oi], inbounds=True)
-        builder.store(builder.fmul(total, splat(s)), builder.bitcast(ptr, vec.as_pointer()),
-                      align=8)
+        builder.store(builder.fmul(_tree8(builder, terms), _splat(builder, s)),
+                      builder.bitcast(ptr, _VEC.as_pointer()), align=8)
         return context.get_dummy_value()
 
     return sig, codegen
@@ -252,22 +256,16 @@ def blend_pairs(typingctx, src, q, w, t):
     def codegen(context, builder, signature, args):
         src_t, q_t, w_t, t_t = signature.args
         a_src = context.make_array(src_t)(context, builder, args[0])
-        vec = ir.VectorType(ir.DoubleType(), _LANES)
         vec32 = ir.VectorType(ir.FloatType(), _LANES)
-        zeros = ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES)
-        undef = ir.Constant(vec, ir.Undefined)
-
-        def splat(x):
-            return builder.shuffle_vector(builder.insert_element(undef, x, _I32(0)), undef, zeros)
 
         def vload(index):
             ptr = builder.gep(a_src.data, [index], inbounds=True)
             return builder.fpext(builder.load(builder.bitcast(ptr, vec32.as_pointer()), align=4),
-                                 vec)
+                                 _VEC)
 
         tt = context.cast(builder, args[3], t_t, f64)
-        hi = splat(tt)
-        lo = splat(builder.fsub(ir.Constant(ir.DoubleType(), 1.0), tt))
+        hi = _splat(builder, tt)
+        lo = _splat(builder, builder.fsub(ir.Constant(ir.DoubleType(), 1.0), tt))
         three = ir.Constant(ir.IntType(64), 3)
         terms = []
         for c in range(8):
@@ -276,10 +274,8 @@ def blend_pairs(typingctx, src, q, w, t):
             g = builder.fadd(builder.fmul(lo, vload(qc)),
                              builder.fmul(hi, vload(builder.add(qc, three))))
             wc = context.cast(builder, builder.extract_value(args[2], c), w_t.dtype, f64)
-            terms.append(builder.fmul(splat(wc), g))
-        x = terms
-        total = builder.fadd(builder.fadd(builder.fadd(x[0], x[1]), builder.fadd(x[2], x[3])),
-                             builder.fadd(builder.fadd(x[4], x[5]), builder.fadd(x[6], x[7])))
+            terms.append(builder.fmul(_splat(builder, wc), g))
+        total = _tree8(builder, terms)
         lanes = [builder.extract_element(total, _I32(i)) for i in range(3)]
         return context.make_tuple(builder, ret, lanes)
 

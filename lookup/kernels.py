@@ -108,8 +108,8 @@ H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the fl
 H_LENGTH = 30  # total length of the packed array
 HEADER = 32
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
-RECORD_A, RECORD_B = 12, 8
-assert RECORD_A == _NF_FORCES and _K < RECORD_A and NFIELD - RECORD_A < RECORD_B
+RECORD_A, RECORD_B = _NF_FORCES, 8
+assert _K < RECORD_A and NFIELD - RECORD_A < RECORD_B
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
 
@@ -456,8 +456,8 @@ def creep_point(pk, a_over_b, ux, uy, uphi):
 #: table lines (measured on the default table: 2 already hides most of the latency).
 _AHEAD = 8
 _RING = 16  # > _AHEAD, a power of two
-#: `forces_kernel` prefetches the cell mask of pose k + 2 _POSE_AHEAD, the records of the slots
-#: in the mask of pose k + _POSE_AHEAD, and evaluates pose k.
+#: The pose pipelines locate pose k + 2 _POSE_AHEAD and prefetch its cell mask, prefetch the
+#: records of the slots in the mask of pose k + _POSE_AHEAD, and evaluate pose k.
 _POSE_AHEAD = 2
 
 
