@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 FORMAT_NAME = "wheelrail-table"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the kalker/ group (c_ij over ln(a/b)) the forces read
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -82,7 +82,7 @@ POSE_COORDS: dict[str, ArraySpec] = {
 #: Float fields of the pose table, shape (ty, roll, yaw, slot). The runtime packs them, in this
 #: order, into one array with the fields innermost; kernels address them by `POSE_FIELD_INDEX`.
 #: The first `FORCES_NFIELD` are those `lookup.kernels.forces_point` reads (it interpolates
-#: only these).
+#: only these; it takes c11, c22, c23 from the `KALKER_ARRAYS` at the interpolated a/b).
 POSE_FIELDS: dict[str, ArraySpec] = {
     "gap": ArraySpec(POSE_DIMS, "m", "undeformed separation above the pose's first touch"),
     "gamma": ArraySpec(POSE_DIMS, "rad", "contact angle (tangent plane in the track y-z plane)"),
@@ -110,7 +110,7 @@ OPTIONAL_POSE_FIELDS: dict[str, ArraySpec] = {
     "c33": ArraySpec(POSE_DIMS, "1", "Kalker coefficient c33"),
 }
 POSE_FIELD_NAMES: tuple[str, ...] = tuple(POSE_FIELDS)
-FORCES_NFIELD = 11
+FORCES_NFIELD = 8
 POSE_FIELD_INDEX: dict[str, int] = {name: i for i, name in enumerate(POSE_FIELD_NAMES)}
 
 POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this pose", "uint8")
@@ -134,6 +134,16 @@ CREEP_DOMAIN: dict[str, tuple[float, float]] = {
 }
 CREEP_SCALE_ATTR = "creep_scale"
 
+#: Kalker's coefficients as functions of ln(a/b) alone (at the table's Poisson ratio), on a
+#: uniform axis (group ``kalker``): the forces take c11, c22, c23 from here by linear
+#: interpolation at the contact's a/b, as the creep table is a function of a/b too.
+KALKER_COORD = ArraySpec(("log_ab",), "1", "ln(a/b), uniform")
+KALKER_ARRAYS: dict[str, ArraySpec] = {
+    "c11": ArraySpec(("log_ab",), "1", "Kalker coefficient c11"),
+    "c22": ArraySpec(("log_ab",), "1", "Kalker coefficient c22"),
+    "c23": ArraySpec(("log_ab",), "1", "Kalker coefficient c23"),
+}
+
 WHEELSET_ARRAYS: dict[str, ArraySpec] = {
     "y": ArraySpec(("y",), "m", "lateral wheelset shift"),
     "delta_r": ArraySpec(("y",), "m", "rolling radius difference r_left - r_right"),
@@ -156,6 +166,11 @@ def creep_path(name: str) -> str:
     return f"creep/{name}"
 
 
+def kalker_path(name: str) -> str:
+    """Array path of a kalker-group array (``log_ab`` or a coefficient)."""
+    return f"kalker/{name}"
+
+
 def wheelset_path(name: str) -> str:
     """Array path of a wheelset-function array."""
     return f"wheelset/{name}"
@@ -165,6 +180,7 @@ def wheelset_path(name: str) -> str:
 RUNTIME_ARRAYS: tuple[str, ...] = (
     *(pose_path(n) for n in ("ty", "roll", "yaw", "valid", *POSE_FIELD_NAMES)),
     *(creep_path(n) for n in (*CREEP_COORDS, "F")),
+    *(kalker_path(n) for n in ("log_ab", *KALKER_ARRAYS)),
 )
 
 
@@ -236,7 +252,7 @@ def manifest_entry(values: np.ndarray) -> dict[str, Any]:
 
 
 def check_root_attrs(attrs: Mapping[str, Any], where: str) -> None:
-    """Refuse a table whose root attributes are not those of a complete version-1 table.
+    """Refuse a table whose root attributes are not those of a complete table of this version.
 
     ``where`` names the table (its path) in the message.
     """

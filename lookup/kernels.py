@@ -9,15 +9,17 @@ array an inlined kernel takes out of a tuple, which cost more than the interpola
 serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
 
     pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
-    pose records A [ty, roll, yaw, slot, 12]    the first 12 `lookup.format.POSE_FIELD_NAMES`
-                                    (those forces read), k_hertz = 0 where the slot holds no
-                                    contact (its valid flag)
-    pose records B [ty, roll, yaw, slot, 8]     the other 7 fields and a zero word
+    pose records A [ty, roll, yaw, slot, 8]     the first 8 `lookup.format.POSE_FIELD_NAMES`
+                                    (those forces read: one 64-byte line), k_hertz = 0 where
+                                    the slot holds no contact (its valid flag)
+    pose records B [ty, roll, yaw, slot, 12]    the other 11 fields and a zero word
     cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
     creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
     creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain, float32,
                                     two per word, then at least one zero float32 (the
                                     creep interpolation reads 4 values per 3)
+    kalker      [n, 4]              c11, c22, c23 and a zero word on the uniform ln(a/b) nodes
+                                    of the table's kalker/ group (the forces' c_ij)
 
 They assume clean input (the `lookup.table.Table` methods validate). They are callable from a
 user's own ``@njit`` code (see examples/numba_loop.py). Field columns: `lookup.format`
@@ -76,11 +78,8 @@ _XC = POSE_FIELD_INDEX["x_contact"]
 _A1 = POSE_FIELD_INDEX["a1"]
 _B1 = POSE_FIELD_INDEX["b1"]
 _K = POSE_FIELD_INDEX["k_hertz"]
-_C11 = POSE_FIELD_INDEX["c11"]
-_C22 = POSE_FIELD_INDEX["c22"]
-_C23 = POSE_FIELD_INDEX["c23"]
-assert max(_GAP, _GAMMA, _YC, _ZC, _XC, _A1, _B1, _K, _C11, _C22, _C23) < FORCES_NFIELD
-_NF_FORCES = -(-FORCES_NFIELD // 4) * 4  # fields forces interpolate: whole groups of 4 (12)
+assert max(_GAP, _GAMMA, _YC, _ZC, _XC, _A1, _B1, _K) < FORCES_NFIELD
+_NF_FORCES = -(-FORCES_NFIELD // 4) * 4  # fields forces interpolate: whole groups of 4 (8)
 
 #: Per-contact output columns of `forces_point` (SI; forces of the rail on the wheel, in the
 #: contact frame; ``penetration`` = common approach minus the slot's gap, m).
@@ -98,7 +97,7 @@ _NEWTON_MAXITER = 100
 
 # -- the packed table ----------------------------------------------------------------------------
 #: Version of the packed layout (header word 0); `lookup.cabi` checks it.
-PACK_VERSION = 4
+PACK_VERSION = 5
 #: Header words (float64 each; counts and offsets are exact integers).
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
@@ -106,15 +105,16 @@ H_INVH = 12  # 7 words: 1/step of ty, roll, yaw, ln(a/b), s, t, sigma (0: not un
 H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets
 H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the float32 block)
 H_LENGTH = 30  # total length of the packed array
-HEADER = 32
+H_NK, H_KC, H_KX0, H_KINVH = 31, 32, 33, 34  # kalker: nodes, offset, first ln(a/b), 1/step
+HEADER = 40
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
-RECORD_A, RECORD_B = _NF_FORCES, 8
+RECORD_A, RECORD_B = _NF_FORCES, -(-(NFIELD - _NF_FORCES) // 4) * 4
 assert _K < RECORD_A and NFIELD - RECORD_A < RECORD_B
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
 
 
-def _inv_step(axis: np.ndarray) -> float:
+def inv_step(axis: np.ndarray) -> float:
     """1/step if the axis is uniform (to 1e-12 relative), else 0 (the kernels then bisect)."""
     if axis.size < 2:
         return 0.0
@@ -144,14 +144,16 @@ def cell_masks(valid: np.ndarray) -> np.ndarray:
 
 def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
-         sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float) -> np.ndarray:
+         sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
+         kalker_log_ab: np.ndarray, kalker_c: np.ndarray) -> np.ndarray:
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
     ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) bool,
     ``F`` (nab, ns, nt, nsigma, 3), held as float32 (rounded to nearest: 6e-8 relative, four
     orders below the table's own interpolation and FASTSIM errors; half the bytes a random
     creep query reads); axes increasing; ``creep_scale`` c of s = m/(m + c); ``G`` shear
-    modulus (Pa).
+    modulus (Pa); ``kalker_log_ab`` (n,) uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22,
+    c23 there (the table's kalker/ group).
     """
     axes = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
             (ty, roll, yaw, log_ab, s, t, sigma)]
@@ -179,13 +181,21 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     if np.any(np.abs(np.asarray(F, dtype=np.float64)) > np.finfo(np.float32).max):
         raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
     f32[:np.size(F)] = np.ravel(F)
-    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], f32.view(np.float64)]
-    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F]
+    kx = np.asarray(kalker_log_ab, dtype=np.float64).ravel()
+    kinv = inv_step(kx)
+    if kx.size < 2 or kinv == 0.0 or np.shape(kalker_c) != (kx.size, 3):
+        raise ValueError(f"kalker: need a uniform axis of >= 2 nodes and (n, 3) coefficients, "
+                         f"got {kx.size} nodes (uniform: {kinv != 0.0}), {np.shape(kalker_c)}")
+    kal = np.zeros((kx.size, 4))
+    kal[:, :3] = kalker_c
+    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], f32.view(np.float64), kal]
+    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F, H_KC]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
                                                                     nyaw, nslot, NFIELD)
     head[[H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G]] = (nab, ns, nt, nsig, creep_scale, G)
-    head[H_INVH:H_INVH + 7] = [_inv_step(a) for a in axes]
+    head[H_INVH:H_INVH + 7] = [inv_step(a) for a in axes]
+    head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
     off = HEADER
     for key, part in zip(keys, parts, strict=True):
         off = -(-off // 8) * 8  # each part starts on a 64-byte line
@@ -205,8 +215,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
 
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``,
-    ``records_a`` and ``records_b``; ``F`` is float32); ``values`` (the pose fields of both
-    record blocks) and ``valid`` (k_hertz != 0) are new arrays."""
+    ``records_a``, ``records_b`` and ``kalker`` (n, 4); ``F`` is float32); ``values`` (the pose
+    fields of both record blocks), ``valid`` (k_hertz != 0), ``kalker_log_ab`` and ``kalker_c``
+    (n, 3) are new arrays."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
                                    ("sigma", H_NSIGMA))}
@@ -216,10 +227,10 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
         "cells": tuple(max(m - 1, 1) for m in p3),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
-        "F": (n["ab"], n["s"], n["t"], n["sigma"], 3),
+        "F": (n["ab"], n["s"], n["t"], n["sigma"], 3), "kalker": (int(pk[H_NK]), 4),
     }  # fmt: skip
     heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
-                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F=H_F)
+                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F=H_F, kalker=H_KC)
     out = {}
     for name, shape in shapes.items():
         off = int(pk[heads[name]])
@@ -231,6 +242,9 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     a, b = out["records_a"], out["records_b"]
     out["valid"] = a[..., _K] != 0.0
     out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
+    nk = out["kalker"].shape[0]
+    out["kalker_log_ab"] = pk[H_KX0] + np.arange(nk) / pk[H_KINVH]
+    out["kalker_c"] = out["kalker"][:, :3].copy()
     return out
 
 
@@ -318,11 +332,10 @@ def _creep_header(pk):
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_ratio(pk, hd, a_over_b):
-    """ln(a/b) of a creep query clamped to the table and the a/b it stands for:
+def _creep_ratio(pk, hd, lab, a_over_b):
+    """``lab`` = ln(a_over_b) of a creep query clamped to the table and the a/b it stands for:
     (lab, a_over_b, outside); ``outside`` also when a/b is NaN."""
     nab, oab = hd[0], hd[4]
-    lab = math.log(a_over_b)
     lo = load(pk, oab)
     hi = load(pk, oab + nab - 1)
     if lab < lo or lab > hi:
@@ -353,18 +366,18 @@ def _creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     left the table (clamped: the whole query is then the edge's, spin weighting included) or
     a/b is NaN.
     """
-    lab, ab, outside = _creep_ratio(pk, hd, a_over_b)
+    lab, ab, outside = _creep_ratio(pk, hd, math.log(a_over_b), a_over_b)
     s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[9])
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_cell_weighted(pk, hd, a_over_b, ux, uy, w):
+def _creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
     """`_creep_cell` of reduced creepages with the spin weighted, w = uphi sqrt(a/b)
-    (`lookup.similarity.hertz_reduced_creepages`); outside the a/b range the weight is the
-    edge's, as in `_creep_cell`."""
-    lab, ab, outside = _creep_ratio(pk, hd, a_over_b)
+    (`lookup.similarity.hertz_reduced_creepages`), ``lab`` = ln(a_over_b); outside the a/b
+    range the weight is the edge's, as in `_creep_cell`."""
+    lab, ab, outside = _creep_ratio(pk, hd, lab, a_over_b)
     if outside:
         w *= math.sqrt(ab / a_over_b)
     s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, hd[9])
@@ -459,6 +472,10 @@ _RING = 16  # > _AHEAD, a power of two
 #: The pose pipelines locate pose k + 2 _POSE_AHEAD and prefetch its cell mask, prefetch the
 #: records of the slots in the mask of pose k + _POSE_AHEAD, and evaluate pose k.
 _POSE_AHEAD = 2
+#: forces_kernel sets up the creep cells of a pose this many poses after its normal contacts,
+#: so that the two dependency chains (records -> load sharing -> a, b; a/b -> c_ij -> reduced
+#: creepages -> cell) of different poses overlap in the out-of-order window.
+_SPLIT = 2
 
 
 @numba.njit(cache=True)
@@ -818,34 +835,67 @@ def _approach(geo, valid, load, load_is_approach):
 
 
 @numba.njit(cache=True, inline="always")
-def _contact(pk, geo, s, delta, xi, eta, phi, mu, side):
-    """Normal contact of valid slot ``s`` at the common approach ``delta`` (m): (N (N), a, b
-    (m), p0 (Pa), penetration (m)), and its creep record
-    (p, t0, t1, t2, t3, fx_scale, fy_scale, mz_scale, outside): the flat creep cell and
-    fractions of the reduced creepages, and the factors taking the table's (fx, fy, mz) to
-    Fx, Fy, Mz (signs of the fold and the side, mu N, sqrt(ab)); fx_scale = 0 where the contact
-    carries no load or no friction."""
+def _normal_contact(geo, s, delta):
+    """Normal contact of valid slot ``s`` at the common approach ``delta`` (m): N (N), a, b
+    (m), p0 (Pa), penetration (m); N = a = b = p0 = 0 where the slot is not in contact."""
     pen = delta - geo[s, _GAP]
     N = geo[s, _K] * pen * math.sqrt(pen) if pen > 0.0 else 0.0
     a = 0.0
     b = 0.0
     p0 = 0.0
-    rec = (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
     if N > 0.0:
         c = np.cbrt(N)
         a = geo[s, _A1] * c
         b = geo[s, _B1] * c
         p0 = 1.5 * N / (math.pi * a * b)
-        if mu > 0.0:
-            ux, uy, w = hertz_reduced_creepages(a, b, N, mu, pk[H_G], geo[s, _C11],
-                                                geo[s, _C22], geo[s, _C23], xi, side * eta,
-                                                side * phi)
-            p, t0, t1, t2, t3, sx, sy, co = _creep_cell_weighted(pk, _creep_header(pk), a / b,
-                                                                 ux, uy, w)
-            muN = mu * N
-            fys = side * sy * muN
-            rec = (p, t0, t1, t2, t3, sx * muN, fys, fys * math.sqrt(a * b), co)
-    return (N, a, b, p0, pen), rec
+    return N, a, b, p0, pen
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_record(pk, N, a, b, xi, eta, phi, mu, side):
+    """Creep record of a contact with load N > 0 (N) and semi-axes a, b (m):
+    (p, t0, t1, t2, t3, fx_scale, fy_scale, mz_scale, outside), the flat creep cell and
+    fractions of the reduced creepages, and the factors taking the table's (fx, fy, mz) to
+    Fx, Fy, Mz (signs of the fold and the side, mu N, sqrt(ab)); fx_scale = 0 without
+    friction. Kalker's c_ij: `kalker_coefficients` at a/b."""
+    if not mu > 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    ab = a / b
+    lab = math.log(ab)
+    c11, c22, c23 = kalker_coefficients(pk, lab)
+    ux, uy, w = hertz_reduced_creepages(a, b, N, mu, pk[H_G], c11, c22, c23, xi, side * eta,
+                                        side * phi)
+    p, t0, t1, t2, t3, sx, sy, co = _creep_cell_weighted(pk, _creep_header(pk), lab, ab, ux,
+                                                         uy, w)
+    muN = mu * N
+    fys = side * sy * muN
+    return p, t0, t1, t2, t3, sx * muN, fys, fys * math.sqrt(a * b), co
+
+
+@numba.njit(cache=True, inline="always")
+def kalker_coefficients(pk, lab):
+    """Kalker's (c11, c22, c23) (-) at ``lab`` = ln(a/b): linear in the table's kalker/ nodes,
+    clamped to its end nodes (which the forces never reach: the group spans every contact of
+    the pose table, and an interpolated a1/b1 lies between its corners' values)."""
+    u = (lab - pk[H_KX0]) * pk[H_KINVH]
+    n = int(pk[H_NK])
+    if not u > 0.0:  # and NaN
+        u = 0.0
+    i = min(int(u), n - 2)
+    t = min(u - i, 1.0)
+    o = int(pk[H_KC]) + 4 * i
+    c11 = load(pk, o)
+    c22 = load(pk, o + 1)
+    c23 = load(pk, o + 2)
+    return (c11 + t * (load(pk, o + 4) - c11), c22 + t * (load(pk, o + 5) - c22),
+            c23 + t * (load(pk, o + 6) - c23))
+
+
+@numba.njit(cache=True)
+def kalker_kernel(pk, log_ab, out):
+    """Batch `kalker_coefficients`: ``log_ab`` (n,) ln(a/b), ``out`` (n, 3) c11, c22, c23."""
+    for k in range(log_ab.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = kalker_coefficients(pk, log_ab[k])
 
 
 @numba.njit(cache=True, inline="always")
@@ -919,8 +969,9 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     ``mu`` (nslot,) friction coefficients; ``load``: total normal load N (N) shared by the
     multi-Hertzian rule, or the common approach delta (m) when ``load_is_approach``.
     Work arrays: ``geo`` (nslot, NFIELD) (on return, the first `lookup.format.FORCES_NFIELD`
-    columns of the valid slots' rows hold the pose's fields; only the first 12 columns of
-    those rows are written), ``valid`` (nslot) bool.
+    columns of the valid slots' rows hold the pose's fields, and only those are written; the
+    forces take c11, c22, c23 from `kalker_coefficients` at the interpolated a/b), ``valid``
+    (nslot) bool.
     Outputs: ``out`` (nslot, NFORCE) columns `FORCE_FIELDS` (NaN for invalid slots, zeros for
     valid slots not in contact), ``res`` (NRESULTANT,) `RESULTANT_FIELDS`, ``creep_outside``
     (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
@@ -937,12 +988,16 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
             creep_outside[s] = False
             _invalid_row(out, s)
             continue
-        (N, a, b, p0, pen), (p, t0, t1, t2, t3, fxs, fys, mzs, co) = _contact(
-            pk, geo, s, delta, xi[s], eta[s], phi[s], mu[s], side)
+        N, a, b, p0, pen = _normal_contact(geo, s, delta)
         _write_contact(out, s, geo, N, a, b, p0, pen)
-        creep_outside[s] = co
-        out[s, 0], out[s, 1], out[s, 2] = _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3,
-                                                         fxs, fys, mzs)
+        creep_outside[s] = False
+        out[s, 0] = out[s, 1] = out[s, 2] = 0.0
+        if N > 0.0:
+            p, t0, t1, t2, t3, fxs, fys, mzs, co = _creep_record(pk, N, a, b, xi[s], eta[s],
+                                                                 phi[s], mu[s], side)
+            creep_outside[s] = co
+            out[s, 0], out[s, 1], out[s, 2] = _creep_forces(pk, d0, d1, d2, p, t0, t1, t2,
+                                                             t3, fxs, fys, mzs)
     _resultant(out, valid, right, delta, res)
     return outside
 
@@ -963,7 +1018,7 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     resultant. (With the slot's flag and fields in one record and the prefetch guided by the
     mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
     separate flag and field arrays cost more than it saved. The forces read record block A
-    only: 12 words per corner and slot instead of 20, 7 % off random poses.)
+    only: 8 words (one line) per corner and slot instead of 20.)
     """
     nslot = int(pk[H_NSLOT])
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
@@ -992,7 +1047,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
     d0, d1, d2 = _creep_strides(pk)
     side = -1.0 if right else 1.0
     n = ty.shape[0]
-    for i in range(n + 2 * _POSE_AHEAD + _AHEAD):
+    for i in range(n + 2 * _POSE_AHEAD + _SPLIT + _AHEAD):
         if i < n:
             _locate_ahead(pk, ty[i], roll[i], yaw[i], right, cells, fracs, flags, i)
             row = i * nslot * NFORCE
@@ -1022,15 +1077,24 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
                                    _NF_FORCES, False, geo, v)
             delta[r] = _approach(geo, v, load[k], load_is_approach)
             for s in range(nslot):
-                rec[r, s, 4] = 0.0
+                creep_outside[k, s] = False
                 if not valid[k, s]:
-                    creep_outside[k, s] = False
                     _invalid_row(out[k], s)
                     continue
-                (N, a, b, p0, pen), (p, t0, t1, t2, t3, fxs, fys, mzs, co) = _contact(
-                    pk, geo, s, delta[r], xi[k, s], eta[k, s], phi[k, s], mu[k, s], side)
+                N, a, b, p0, pen = _normal_contact(geo, s, delta[r])
                 _write_contact(out[k], s, geo, N, a, b, p0, pen)
-                creep_outside[k, s] = co
+        m = k - _SPLIT
+        if 0 <= m < n:
+            r = m & (_RING - 1)
+            for s in range(nslot):
+                rec[r, s, 4] = 0.0
+                N = out[m, s, 3]
+                if not (valid[m, s] and N > 0.0):
+                    continue
+                p, t0, t1, t2, t3, fxs, fys, mzs, co = _creep_record(
+                    pk, N, out[m, s, 4], out[m, s, 5], xi[m, s], eta[m, s], phi[m, s],
+                    mu[m, s], side)
+                creep_outside[m, s] = co
                 cell[r, s] = p
                 rec[r, s, 0] = t0
                 rec[r, s, 1] = t1
@@ -1041,7 +1105,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
                 rec[r, s, 6] = mzs
                 if fxs != 0.0:
                     _creep_prefetch(pk, d0, d1, d2, p, False)
-        j = k - _AHEAD
+        j = m - _AHEAD
         if j >= 0:
             r = j & (_RING - 1)
             for s in range(nslot):

@@ -16,8 +16,8 @@
 #define LOOKUP_H
 
 /* packed table (lookup.kernels): header words, read with (long)pk[LOOKUP_H_...] */
-#define LOOKUP_PACK_VERSION 4
-#define LOOKUP_HEADER 32
+#define LOOKUP_PACK_VERSION 5
+#define LOOKUP_HEADER 40
 #define LOOKUP_H_VERSION 0
 #define LOOKUP_H_NSLOT 4
 #define LOOKUP_H_NFIELD 5
@@ -30,7 +30,7 @@
 #define LOOKUP_NFIELD 19
 #define LOOKUP_NFORCE 12
 #define LOOKUP_NRESULTANT 5
-#define LOOKUP_FORCES_NFIELD 11  /* pose fields lookup_forces reads */
+#define LOOKUP_FORCES_NFIELD 8  /* pose fields lookup_forces reads */
 #define LOOKUP_FIELD_GAP 0
 #define LOOKUP_FIELD_GAMMA 1
 #define LOOKUP_FIELD_Y_CONTACT 2
@@ -91,8 +91,8 @@ typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, doub
  * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal
  * load (N, multi-Hertzian sharing) or, with load_is_approach != 0, the common approach
  * (m). geo [nslot][LOOKUP_NFIELD]: work (the first LOOKUP_FORCES_NFIELD columns of the
- * valid slots' rows return the pose's fields; only the first 12 columns of those rows
- * are written). Outputs: valid [nslot];
+ * valid slots' rows return the pose's fields, and only those are written; c11, c22,
+ * c23 come from the table's kalker/ group at the contact's a/b). Outputs: valid [nslot];
  * out [nslot][LOOKUP_NFORCE] (rail on wheel, contact frame; NaN in invalid slots, zeros
  * in a valid slot not in contact); res [LOOKUP_NRESULTANT] (track-frame resultant,
  * N_total, approach; NaN if no slot is valid); creep_outside [nslot]: a loaded contact's

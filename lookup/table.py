@@ -101,6 +101,21 @@ def _check_axis(name: str, axis: np.ndarray, where: str) -> np.ndarray:
     return axis
 
 
+def _kalker_arrays(arrays: dict[str, np.ndarray], where: str) -> tuple[np.ndarray, np.ndarray]:
+    """The kalker/ group: its uniform ln(a/b) axis and c11, c22, c23 (n, 3), checked."""
+    x = _check_axis("kalker/log_ab", arrays[fmt.kalker_path("log_ab")], where)
+    if x.size < 2 or kernels.inv_step(x) == 0.0:
+        raise TableError(f"{where}: kalker/log_ab must be uniform with two nodes at least")
+    c = np.stack([np.asarray(arrays[fmt.kalker_path(n)], dtype=np.float64)
+                  for n in fmt.KALKER_ARRAYS], axis=-1)
+    if c.shape != (x.size, 3):
+        raise TableError(f"{where}: kalker coefficients of shape {c.shape[:-1]}, "
+                         f"kalker/log_ab has {x.size} nodes")
+    if not np.all(np.isfinite(c) & (c > 0)):
+        raise TableError(f"{where}: kalker/ holds non-finite or non-positive coefficients")
+    return x, c
+
+
 def open_table(path: str | os.PathLike, verify: bool = True) -> Table:
     """Open and validate a table (zarr directory or HDF5 file).
 
@@ -154,7 +169,7 @@ class Table:
         values = np.ascontiguousarray(
             np.stack([arrays[p(n)] for n in fmt.POSE_FIELD_NAMES], axis=-1), dtype=np.float64
         )
-        used = ("gap", "gamma", "a1", "b1", "k_hertz", "c11", "c22", "c23")
+        used = ("gap", "gamma", "a1", "b1", "k_hertz")
         on = valid != 0
         for name in used:
             v = values[..., fmt.POSE_FIELD_INDEX[name]][on]
@@ -183,6 +198,7 @@ class Table:
             raise TableError(f"{where}: creep/F has shape {F.shape}, axes give {want}")
         if not np.all(np.isfinite(F)):
             raise TableError(f"{where}: creep/F holds non-finite values")
+        self.kalker_log_ab, self.kalker_c = _kalker_arrays(arrays, where)
         self.creep_scale = float(self.attrs[fmt.CREEP_SCALE_ATTR])
         self.G = float(self.attrs["material"]["G"])
         if not self.G > 0:
@@ -190,7 +206,8 @@ class Table:
         if self.nslot > kernels.MAX_SLOTS:
             raise TableError(f"{where}: {self.nslot} slots, the runtime holds {kernels.MAX_SLOTS}")
         self._pk = kernels.pack(self.ty, self.roll, self.yaw, values, valid != 0, self.log_ab,
-                                self.s, self.t, self.sigma, F, self.creep_scale, self.G)
+                                self.s, self.t, self.sigma, F, self.creep_scale, self.G,
+                                self.kalker_log_ab, self.kalker_c)
         parts = kernels.unpack(self._pk)
         self.pose_valid: np.ndarray = parts["valid"]  # (ty, roll, yaw, slot) bool
         self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, a view of the block
@@ -233,6 +250,8 @@ class Table:
             rng("s", self.s, "-"),
             rng("t", self.t, "-"),
             rng("sigma", self.sigma, "-"),
+            "Kalker c11, c22, c23 (of the forces):",
+            rng("a/b", np.exp(self.kalker_log_ab), "-"),
         ]
         return "\n".join(lines)
 
@@ -308,6 +327,18 @@ class Table:
         if policy == "nan":
             out[flags] = np.nan
         return CreepResult(*(out[:, i].reshape(shape) for i in range(3)), flags.reshape(shape))
+
+    def kalker(self, a_over_b: Any) -> dict[str, np.ndarray]:
+        """Kalker's c11, c22, c23 (-) the forces use at ellipse ratio ``a_over_b`` (> 0): linear
+        in ln(a/b) between the table's kalker/ nodes, clamped to their range (which spans the
+        creep table's and every contact of the pose table: the forces never leave it).
+        Geometry's c_ij are the pose table's, trilinear in the pose; at a pose node the two
+        agree to the kalker/ interpolation error."""
+        ab = np.asarray(a_over_b, dtype=np.float64)
+        _require(ab.ravel(), "a_over_b", lambda v: np.isfinite(v) & (v > 0), "finite and > 0")
+        out = np.empty((ab.size, 3))
+        kernels.kalker_kernel(self._pk, np.log(ab).ravel(), out)
+        return {name: out[:, i].reshape(ab.shape) for i, name in enumerate(fmt.KALKER_ARRAYS)}
 
     def forces(
         self,

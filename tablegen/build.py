@@ -28,6 +28,7 @@ from tablegen import __version__
 from tablegen.direct import Material, pose_contacts
 from tablegen.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_batch
 from tablegen.grid import CreepGrid, GridError, PoseGrid
+from tablegen.kalker import coefficient_table
 from tablegen.placement import Placement
 from tablegen.profiles import Profile
 from tablegen.slots import assign_slots, scatter_to_slots
@@ -436,6 +437,15 @@ def _assemble(config: BuildConfig, out: Path, work: Path, attrs: dict) -> dict:
     for name, spec in fmt.CREEP_COORDS.items():
         _put(w, fmt.creep_path(name), spec, ax[name])
     _put(w, fmt.creep_path("F"), fmt.CREEP_F, F, (1,) + F.shape[1:])
+
+    # c_ij over ln(a/b), spanning the creep axis and every contact of the pose table (whose
+    # interpolated a1/b1 lie between the corners' values, so the forces never leave it)
+    lab = np.log(slotted["a_over_b"][valid])
+    x, cij = coefficient_table(min(ax["log_ab"][0], lab.min(initial=np.inf)),
+                               max(ax["log_ab"][-1], lab.max(initial=-np.inf)), config.material.nu)
+    _put(w, fmt.kalker_path("log_ab"), fmt.KALKER_COORD, x)
+    for name, spec in fmt.KALKER_ARRAYS.items():
+        _put(w, fmt.kalker_path(name), spec, cij[name])
 
     with np.load(work / "wheelset.npz") as z:
         ws = {"y": _wheelset_y(config), **{k: z[k] for k in z.files}}

@@ -47,6 +47,8 @@ __all__ = [
     "NU_NODES",
     "kalker_table",
     "creep_coefficients",
+    "KALKER_NODES",
+    "coefficient_table",
 ]
 
 AB_MIN = 0.1
@@ -56,6 +58,9 @@ AB_MAX = 10.0
 NU_NODES = (0.0, 0.25, 0.5)
 """Poisson ratios of the table columns"""
 _NAMES = ("c11", "c22", "c23", "c33")
+KALKER_NODES = 1025
+"""nodes of the table's kalker/ group: linear interpolation on them errs ~6e-6 relative over
+ln(a/b) in [-3.4, 3.4] (the error falls as the square of the step)"""
 
 
 class KalkerRangeError(ValueError):
@@ -194,3 +199,15 @@ def creep_coefficients(
         sel = flat_nu == v
         cf[:, sel] = _coefficients(flat_ab[sel], float(v), outside)
     return CreepCoefficients(*(c[i] for i in range(4)), outside=out)
+
+
+def coefficient_table(lo: float, hi: float, nu: float,
+                      n: int = KALKER_NODES) -> tuple[NDArray[np.float64], dict[str, NDArray]]:
+    """The table's ``kalker/`` group: ``n`` nodes uniform in ln(a/b) over [lo, hi] and
+    c11, c22, c23 there (`creep_coefficients`, asymptotic outside Kalker's table); a range of
+    one ratio is widened by 0.01 each way (the axis needs two distinct nodes)."""
+    if not hi > lo:
+        lo, hi = lo - 0.01, hi + 0.01
+    x = np.linspace(lo, hi, n)
+    c = creep_coefficients(np.exp(x), nu)
+    return x, {"c11": c.c11, "c22": c.c22, "c23": c.c23}

@@ -41,7 +41,7 @@ def _with_creep_offset(table, offset: float):
     F[..., 0] += offset
     t._pk = kernels.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_valid,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
-                         table.G)
+                         table.G, table.kalker_log_ab, table.kalker_c)
     t.F = kernels.unpack(t._pk)["F"]
     return t
 

@@ -60,12 +60,15 @@ def test_reconstruction_equals_direct_fastsim_in_every_octant(table, signs):
 
 def test_forces_equal_dimensional_fastsim_at_a_creep_node(table):
     """At a pose node where a = b (a creep-table node in a/b) and creepages whose reduced
-    values fall on (s, t, sigma) nodes, Table.forces must equal dimensional FASTSIM."""
+    values fall on (s, t, sigma) nodes, Table.forces must equal dimensional FASTSIM (both with
+    the c_ij of the forces: the table's kalker/ at a/b = 1)."""
     geo = table.geometry(-0.004, 0.0, 0.0)
     N, mu = 8.0e4, 0.35
-    a1, b1, c11, c22, c23 = (geo[k][0] for k in ("a1", "b1", "c11", "c22", "c23"))
+    a1, b1 = geo["a1"][0], geo["b1"][0]
     a, b = a1 * N ** (1 / 3), b1 * N ** (1 / 3)
     assert a == b
+    kalker = table.kalker(1.0)
+    c11, c22, c23 = (float(kalker[k]) for k in ("c11", "c22", "c23"))
     p0 = 1.5 * N / (np.pi * a * b)
     L1, L2, L3 = flexibilities(a, b, G, c11, c22, c23)
     scale = np.array(reduced_creepages(a, b, p0, mu, L1, L2, L3, 1.0, 1.0, 1.0))

@@ -123,16 +123,16 @@ def test_kalker_linear_limit_through_the_similarity_scaling(table, which):
     flexibilities and mu N scaling together; independent of mu)."""
     rng = np.random.default_rng(7)
     t, r, y = random_poses(rng, 50, TY[0], -0.001)
-    geo = table.geometry(t, r, y)
     creep = 1e-9  # reduced creepage ~1e-6: s = m/(m+c) is linear in m to 1e-6
     kw = {"xi": 0.0, "eta": 0.0, "phi": 0.0, which: creep}
     for mu in (0.1, 0.4):
         res = table.forces(t, r, y, mu=mu, N=7e4, **kw)
         a, b = res["a"][:, 0], res["b"][:, 0]
+        c = table.kalker(a / b)  # the forces' c_ij: kalker/ at the contact's a/b
         if which == "xi":
-            got, want = res["Fx"][:, 0], -G * a * b * geo["c11"][:, 0] * creep
+            got, want = res["Fx"][:, 0], -G * a * b * c["c11"] * creep
         else:
-            got, want = res["Fy"][:, 0], -G * a * b * geo["c22"][:, 0] * creep
+            got, want = res["Fy"][:, 0], -G * a * b * c["c22"] * creep
         np.testing.assert_allclose(got, want, rtol=1e-5)
 
 

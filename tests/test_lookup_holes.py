@@ -17,7 +17,8 @@ def _args(valid):
         P[..., s, POSE_FIELD_INDEX["gamma"]] = 0.1 * (s + 1)  # slot s: gamma = 0.1 (s + 1)
     s, t, sigma = np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([-1.0, 1.0])
     F = np.zeros((1, 2, 2, 2, 3))  # a creep part, unused here
-    return pack(ty, roll, yaw, P, valid, np.array([0.0]), s, t, sigma, F, 3.0, 8e10)
+    kalker = np.array([-1.0, 1.0]), np.full((2, 3), 3.0)  # unused here
+    return pack(ty, roll, yaw, P, valid, np.array([0.0]), s, t, sigma, F, 3.0, 8e10, *kalker)
 
 
 def _query(args, ty, roll):

@@ -15,8 +15,10 @@ def _parts(rng, shape=(5, 4, 1), nslot=3):
     log_ab = np.linspace(-1.0, 1.0, 3)
     s, t, sigma = np.linspace(0, 1, 4), np.linspace(0, 1, 3), np.linspace(-1, 1, 5)
     F = rng.normal(size=(3, 4, 3, 5, 3))
+    kalker_log_ab = np.linspace(-2.0, 2.0, 6)
+    kalker_c = rng.uniform(1.0, 5.0, (6, 3))
     return dict(ty=ty, roll=roll, yaw=yaw, values=values, valid=valid, log_ab=log_ab, s=s, t=t,
-                sigma=sigma, F=F)
+                sigma=sigma, F=F, kalker_log_ab=kalker_log_ab, kalker_c=kalker_c)
 
 
 def test_pack_unpack_round_trip_and_read_only():
@@ -27,6 +29,9 @@ def test_pack_unpack_round_trip_and_read_only():
     k = kernels.POSE_FIELD_INDEX["k_hertz"]
     p["values"][..., k][~p["valid"]] = 0.0  # the block marks an empty slot by k_hertz = 0
     for name, want in p.items():
+        if name == "kalker_log_ab":  # rebuilt from the first node and 1/step
+            np.testing.assert_allclose(got[name], want, rtol=0, atol=1e-15)
+            continue
         np.testing.assert_array_equal(got[name] != 0 if name == "valid" else got[name], want)
     assert got["F"].dtype == np.float32
     assert pk[kernels.H_LENGTH] == pk.size and pk[kernels.H_VERSION] == kernels.PACK_VERSION
@@ -34,6 +39,7 @@ def test_pack_unpack_round_trip_and_read_only():
     with pytest.raises(ValueError):
         pk[0] = 2.0  # the kernels rely on the block not changing under them
     assert pk.ctypes.data % 64 == 0 and pk[kernels.H_A] % 8 == 0  # records start on lines
+    assert kernels.RECORD_A == 8  # the forces read one line per corner and slot
 
 
 def test_cell_masks_are_the_slots_at_the_eight_corners():
@@ -59,6 +65,10 @@ def test_pack_refuses_inconsistent_parts():
     p = _parts(np.random.default_rng(3))
     p["F"][1, 2, 0, 3, 1] = 1e39  # finite in float64, not in the block's float32
     with pytest.raises(ValueError, match="not finite in float32"):
+        kernels.pack(**p, creep_scale=3.0, G=8e10)
+    p = _parts(np.random.default_rng(3))
+    p["kalker_log_ab"][2] += 0.1
+    with pytest.raises(ValueError, match="kalker: need a uniform axis"):
         kernels.pack(**p, creep_scale=3.0, G=8e10)
 
 

@@ -1,9 +1,10 @@
 """lookup.open_table / Table: integrity refusals, exact multilinear interpolation, masks, policies.
 
 The tables here are synthetic, written with tablegen.writer.TableWriter, with analytic contents:
-every pose field is a trilinear function of (ty, roll, yaw) and the creep table a multilinear
-function of (ln a/b, sx, sy, sphi) that has the format's symmetries, so trilinear/quadrilinear
-interpolation must reproduce them exactly everywhere (not only at nodes).
+every pose field is a trilinear function of (ty, roll, yaw), the creep table a multilinear
+function of (ln a/b, sx, sy, sphi) that has the format's symmetries and the kalker/ c_ij linear
+functions of ln(a/b), so trilinear/quadrilinear/linear interpolation must reproduce them exactly
+everywhere (not only at nodes).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ CS = np.linspace(0.0, 1.0, 5)
 CT = np.linspace(0.0, 1.0, 4)
 CSIGMA = np.linspace(-1.0, 1.0, 5)
 CREEP_SCALE = 0.8
+KALKER_LOG_AB = np.linspace(LOG_AB[0], LOG_AB[-1], 9)
 G = 8.0e10
 
 BASE = {  # (slot 0, slot 1) base values and relative variation of each field
@@ -87,6 +89,12 @@ def creep_fn(log_ab, s, t, sigma):
     return fx, fy, mz
 
 
+def kalker_fn(log_ab):
+    """Analytic (c11, c22, c23) of the kalker/ group: linear in ln(a/b), Kalker-like values."""
+    lab = np.asarray(log_ab)
+    return 4.2 + 0.3 * lab, 3.7 + 0.5 * lab, 1.4 + 0.4 * lab
+
+
 def fold(ux, uy, uphi, ab):
     """Test oracle for the creep coordinates (docs/FORMAT.md), written with numpy:
     returns (s, t, sigma, sign_x, sign_y)."""
@@ -114,11 +122,13 @@ def root_attrs():
     }
 
 
-def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, creep=None):
+def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, creep=None,
+                    kalker_log_ab=KALKER_LOG_AB):
     """Write the analytic table; returns the path.
 
     ``pose_override``: {field: f(slot, T, R, Y)} replacing analytic fields; ``creep``:
-    (log_ab, s, t, sigma, F) replacing the analytic creep table."""
+    (log_ab, s, t, sigma, F) replacing the analytic creep table; ``kalker_log_ab``: the
+    kalker/ nodes (c_ij of `kalker_fn` there)."""
     pose_override = pose_override or {}
     w = TableWriter.create(path, fmt=fmt_name, attrs=root_attrs())
     T, R, Y = np.meshgrid(TY, ROLL, YAW, indexing="ij")
@@ -155,6 +165,14 @@ def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, cr
     F = creep[4]
     w.require_array("creep/F", F.shape, "f8", (1,) + F.shape[1:], fmt.CREEP_DIMS, "1", "F")
     w.write("creep/F", (slice(None),) * 5, F)
+    spec = fmt.KALKER_COORD
+    w.require_array("kalker/log_ab", kalker_log_ab.shape, "f8", kalker_log_ab.shape, spec.dims,
+                    spec.units, spec.long_name)
+    w.write("kalker/log_ab", (slice(None),), kalker_log_ab)
+    for (name, spec), c in zip(fmt.KALKER_ARRAYS.items(), kalker_fn(kalker_log_ab), strict=True):
+        w.require_array(f"kalker/{name}", c.shape, "f8", c.shape, spec.dims, spec.units,
+                        spec.long_name)
+        w.write(f"kalker/{name}", (slice(None),), c)
     if finalize:
         w.finalize()
     else:
@@ -190,7 +208,15 @@ def test_foreign_format_version_is_refused(tmp_path):
     doc = json.loads(meta.read_text())
     doc["attributes"]["format_version"] = fmt.FORMAT_VERSION + 1
     meta.write_text(json.dumps(doc))
-    with pytest.raises(TableError, match="format_version 2"):
+    with pytest.raises(TableError, match=f"format_version {fmt.FORMAT_VERSION + 1}"):
+        open_table(path)
+
+
+def test_nonuniform_kalker_axis_is_refused(tmp_path):
+    x = KALKER_LOG_AB.copy()
+    x[3] += 0.1 * (x[4] - x[3])
+    path = write_synthetic(tmp_path / "k.zarr", kalker_log_ab=x)
+    with pytest.raises(TableError, match="kalker/log_ab must be uniform"):
         open_table(path)
 
 
@@ -318,6 +344,21 @@ def test_creep_point_turns_a_nan_creepage_into_nan_forces(table):
     assert all(math.isfinite(v) for v in creep_point(pk, 1.0, 0.1, 0.1, 0.1)[:3])
 
 
+def test_kalker_is_linear_in_ln_ab_and_clamped_at_its_ends(table):
+    """The forces' c_ij (`Table.kalker`): the analytic linear functions of ln(a/b) are
+    reproduced everywhere between the nodes; beyond the ends, the end nodes' values."""
+    rng = np.random.default_rng(5)
+    lab = np.concatenate([KALKER_LOG_AB, rng.uniform(KALKER_LOG_AB[0], KALKER_LOG_AB[-1], 500)])
+    got = table.kalker(np.exp(lab))
+    for name, want in zip(fmt.KALKER_ARRAYS, kalker_fn(lab), strict=True):
+        np.testing.assert_allclose(got[name], want, rtol=1e-13, err_msg=name)
+    ends = table.kalker([1e-3, 1e3])
+    for name, want in zip(fmt.KALKER_ARRAYS, kalker_fn(KALKER_LOG_AB[[0, -1]]), strict=True):
+        np.testing.assert_allclose(ends[name], want, rtol=1e-15, err_msg=name)
+    with pytest.raises(ValueError, match="a_over_b must be finite and > 0"):
+        table.kalker(0.0)
+
+
 # -- out of range -----------------------------------------------------------------------------
 def test_outside_raise_is_default_and_names_the_axis(table):
     with pytest.raises(OutsideTableError, match=r"ty = 0\.02"):
@@ -387,6 +428,8 @@ def test_xarray_sees_named_dimensions(zarr_table):
     np.testing.assert_array_equal(ds["ty"].values, TY)
     creep = xr.open_zarr(zarr_table, group="creep", consolidated=False)
     assert creep["F"].dims == fmt.CREEP_DIMS
+    kalker = xr.open_zarr(zarr_table, group="kalker", consolidated=False)
+    assert kalker["c11"].dims == ("log_ab",)
 
 
 def test_info_summarises_the_table(table):
