@@ -30,8 +30,9 @@ into row ``s`` of ``dst`` from column ``col``, four fields per instruction (`ble
 <4 x double> loads, products and the same summation tree as the scalar code, so the same bits;
 numba's own vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
 
-``blend_pairs(src, q, w, t)``: the creep table's 8 corner groups interpolated along sigma and
-combined, its 3 outputs in one <4 x double> (creep lookup in cache 35 -> 28 ns per query), from
+``blend_pairs(src, q, w, t, d)``: the creep table's 8 corner groups interpolated along sigma
+(nodes ``d`` floats apart) and combined, its 3 outputs in one <4 x double> (creep lookup in
+cache 35 -> 28 ns per query), from
 float32 nodes (`float32_words`: the packed block holds the creep forces in float32, which halves
 the lines a random query reads; creep lookup 54 -> 40-46 ns per random query).
 """
@@ -236,10 +237,11 @@ def _blend_rows(src, q, w, scale, dst, s, col, nf):
 
 
 @intrinsic
-def blend_pairs(typingctx, src, q, w, t):
-    """``sum_c w[c] ((1 - t) src.flat[q[c] + i] + t src.flat[q[c] + 3 + i])`` for i = 0, 1, 2,
+def blend_pairs(typingctx, src, q, w, t, d):
+    """``sum_c w[c] ((1 - t) src.flat[q[c] + i] + t src.flat[q[c] + d + i])`` for i = 0, 1, 2,
     as a 3-tuple of float64: the creep table's 8 corner groups (two neighbouring sigma nodes of
-    3 outputs each, float32 in ``src``) interpolated along sigma and combined, in float64
+    3 outputs each, ``d`` floats apart, float32 in ``src``) interpolated along sigma and
+    combined, in float64
     <4 x double> lanes (the fourth lane reads one value past each group, so ``src`` needs one
     readable value after its last group). Summed as the tree ((0 + 1) + (2 + 3)) + ((4 + 5) +
     (6 + 7)).
@@ -251,10 +253,10 @@ def blend_pairs(typingctx, src, q, w, t):
             and isinstance(w, numba.types.UniTuple) and w.count == 8):
         return None
     ret = numba.types.UniTuple(f64, 3)
-    sig = ret(src, q, w, t)
+    sig = ret(src, q, w, t, d)
 
     def codegen(context, builder, signature, args):
-        src_t, q_t, w_t, t_t = signature.args
+        src_t, q_t, w_t, t_t, d_t = signature.args
         a_src = context.make_array(src_t)(context, builder, args[0])
         vec32 = ir.VectorType(ir.FloatType(), _LANES)
 
@@ -266,13 +268,13 @@ def blend_pairs(typingctx, src, q, w, t):
         tt = context.cast(builder, args[3], t_t, f64)
         hi = _splat(builder, tt)
         lo = _splat(builder, builder.fsub(ir.Constant(ir.DoubleType(), 1.0), tt))
-        three = ir.Constant(ir.IntType(64), 3)
+        step = context.cast(builder, args[4], d_t, numba.types.intp)
         terms = []
         for c in range(8):
             qc = context.cast(builder, builder.extract_value(args[1], c), q_t.dtype,
                               numba.types.intp)
             g = builder.fadd(builder.fmul(lo, vload(qc)),
-                             builder.fmul(hi, vload(builder.add(qc, three))))
+                             builder.fmul(hi, vload(builder.add(qc, step))))
             wc = context.cast(builder, builder.extract_value(args[2], c), w_t.dtype, f64)
             terms.append(builder.fmul(_splat(builder, wc), g))
         total = _tree8(builder, terms)

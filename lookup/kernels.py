@@ -15,9 +15,11 @@ serves the C ABI (`lookup.cabi`). Layout (offsets in the header):
     pose records B [ty, roll, yaw, slot, 12]    the other 11 fields and a zero word
     cell masks  [cty, croll, cyaw]              bit s set: slot s valid at a corner of the cell
     creep axes  ln(a/b), s, t, sigma            (`lookup.similarity.creep_coordinates`)
-    creep F     [ab, s, t, sigma, 3]            (fx, fy, mz) on the folded domain, float32,
-                                    two per word, then at least one zero float32 (the
-                                    creep interpolation reads 4 values per 3)
+    creep F     [ab, s, t - 1, sigma, 2, 3]     (fx, fy, mz) on the folded domain, t paired:
+                                    at t cell j, nodes j and j + 1 side by side, so a query
+                                    reads 4 groups of 12 floats (6.5 lines) instead of 8 of
+                                    6 (10.9); float32, two per word, then at least one zero
+                                    float32 (the interpolation reads 4 values per 3)
     kalker      [n, 4]              c11, c22, c23 and a zero word on the uniform ln(a/b) nodes
                                     of the table's kalker/ group (the forces' c_ij)
 
@@ -177,10 +179,12 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     rec_a[..., _K] = np.where(valid, values[..., _K], 0.0)
     rec_b = np.zeros(values.shape[:4] + (RECORD_B,))
     rec_b[..., :NFIELD - RECORD_A] = values[..., RECORD_A:]
-    f32 = np.zeros(2 * (np.size(F) // 2 + 1), dtype=np.float32)  # >= 1 closing zero
+    F = np.asarray(F, dtype=np.float64)
+    paired = np.stack([F[:, :, :-1], F[:, :, 1:]], axis=4)  # (ab, s, t cell, sigma, 2, 3)
+    f32 = np.zeros(2 * (paired.size // 2 + 1), dtype=np.float32)  # >= 1 closing zero
     if np.any(np.abs(np.asarray(F, dtype=np.float64)) > np.finfo(np.float32).max):
         raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
-    f32[:np.size(F)] = np.ravel(F)
+    f32[:paired.size] = paired.ravel()
     kx = np.asarray(kalker_log_ab, dtype=np.float64).ravel()
     kinv = inv_step(kx)
     if kx.size < 2 or kinv == 0.0 or np.shape(kalker_c) != (kx.size, 3):
@@ -215,9 +219,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
 
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``,
-    ``records_a``, ``records_b`` and ``kalker`` (n, 4); ``F`` is float32); ``values`` (the pose
-    fields of both record blocks), ``valid`` (k_hertz != 0), ``kalker_log_ab`` and ``kalker_c``
-    (n, 3) are new arrays."""
+    ``records_a``, ``records_b``, ``F_paired`` (float32) and ``kalker`` (n, 4)); ``values`` (the
+    pose fields of both record blocks), ``valid`` (k_hertz != 0), ``F`` (float32, from
+    ``F_paired``), ``kalker_log_ab`` and ``kalker_c`` (n, 3) are new arrays."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
                                    ("sigma", H_NSIGMA))}
@@ -227,18 +231,21 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
         "cells": tuple(max(m - 1, 1) for m in p3),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
-        "F": (n["ab"], n["s"], n["t"], n["sigma"], 3), "kalker": (int(pk[H_NK]), 4),
+        "F_paired": (n["ab"], n["s"], n["t"] - 1, n["sigma"], 2, 3),
+        "kalker": (int(pk[H_NK]), 4),
     }  # fmt: skip
     heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
-                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F=H_F, kalker=H_KC)
+                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F_paired=H_F, kalker=H_KC)
     out = {}
     for name, shape in shapes.items():
         off = int(pk[heads[name]])
         size = int(np.prod(shape))
-        if name == "F":
+        if name == "F_paired":
             out[name] = pk[off:].view(np.float32)[:size].reshape(shape)
         else:
             out[name] = pk[off:off + size].reshape(shape)
+    fp = out["F_paired"]
+    out["F"] = np.concatenate([fp[:, :, :, :, 0], fp[:, :, -1:, :, 1]], axis=2)
     a, b = out["records_a"], out["records_b"]
     out["valid"] = a[..., _K] != 0.0
     out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
@@ -353,7 +360,7 @@ def _creep_locate(pk, hd, lab, s, t, sigma):
     i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
     i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
     i3, t3 = _locate_inner(pk, o_sig, nsig, h3, sigma)
-    return o_f + (((i0 * ns + i1) * nt + i2) * nsig + i3) * 3, t0, t1, t2, t3
+    return o_f + (((i0 * ns + i1) * (nt - 1) + i2) * nsig + i3) * 6, t0, t1, t2, t3
 
 
 @numba.njit(cache=True, inline="always")
@@ -387,21 +394,22 @@ def _creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
 
 @numba.njit(cache=True, inline="always")
 def _creep_strides(pk):
-    """Flat strides of the creep array along ln(a/b), s, t (0 along a one-node ln(a/b))."""
-    d2 = 3 * int(pk[H_NSIGMA])
-    d1 = d2 * int(pk[H_NT])
+    """Flat strides of the t-paired creep array along ln(a/b) (0 for a one-node ln(a/b)) and
+    s, and the offset of a corner's t + 1 values (3)."""
+    d1 = 6 * int(pk[H_NSIGMA]) * (int(pk[H_NT]) - 1)
     d0 = d1 * int(pk[H_NS]) if pk[H_NAB] > 1.0 else 0
-    return d0, d1, d2
+    return d0, d1, 3
 
 
 @numba.njit(cache=True, inline="always")
 def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
     """Quadrilinear interpolation in the creep cell at float32 index ``p``: (fx, fy, mz).
 
-    Outputs innermost, so each of the 8 corner groups of the first three axes is one read of
-    the two neighbouring sigma nodes (`lookup.intrinsics.blend_pairs`: along sigma, then the
-    trilinear weights, three outputs per vector instruction, in float64). Exact at the nodes
-    (the stored float32 values): the weights are then 0 and 1.
+    Outputs innermost and t paired (module docstring), so the 8 corner groups of the first
+    three axes are 4 reads of 12 floats, the two sigma and two t nodes of a (ln(a/b), s) corner
+    (`lookup.intrinsics.blend_pairs` with sigma step 6: along sigma, then the trilinear
+    weights, three outputs per vector instruction, in float64). Exact at the nodes (the stored
+    float32 values): the weights are then 0 and 1.
     """
     u0 = 1.0 - t0
     u1 = 1.0 - t1
@@ -414,30 +422,23 @@ def _creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
     return blend_pairs(float32_words(pk),
                        (p, p + d0, p + d1, p + d0 + d1, q, q + d0, q + d1, q + d0 + d1),
                        (w00 * u2, w10 * u2, w01 * u2, w11 * u2, w00 * t2, w10 * t2, w01 * t2,
-                        w11 * t2), t3)
+                        w11 * t2), t3, 6)
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_prefetch(pk, d0, d1, d2, p, l1):
-    """Prefetch the lines of the 8 corner groups of the creep cell at float32 index ``p`` (a
-    group is 2 x 3 values: at most two lines, starting at p and ending at p + 5), into L1 when
+def _creep_prefetch(pk, d0, d1, p, l1):
+    """Prefetch the lines of the creep cell at float32 index ``p``: 4 (ln(a/b), s) corners of
+    2 x 2 x 3 values (at most two lines each, starting at p and ending at p + 11), into L1 when
     ``l1``."""
     f = float32_words(pk)
-    _pf_layer(f, p, d0, d1, l1)
-    _pf_layer(f, p + d2, d0, d1, l1)
-
-
-@numba.njit(cache=True, inline="always")
-def _pf_layer(f, q, d0, d1, l1):
-    """`_creep_prefetch` of the 4 corner groups q + {0, d0} + {0, d1}."""
-    _pf(f, q, l1)
-    _pf(f, q + 5, l1)
-    _pf(f, q + d0, l1)
-    _pf(f, q + d0 + 5, l1)
-    _pf(f, q + d1, l1)
-    _pf(f, q + d1 + 5, l1)
-    _pf(f, q + d0 + d1, l1)
-    _pf(f, q + d0 + d1 + 5, l1)
+    _pf(f, p, l1)
+    _pf(f, p + 11, l1)
+    _pf(f, p + d0, l1)
+    _pf(f, p + d0 + 11, l1)
+    _pf(f, p + d1, l1)
+    _pf(f, p + d1 + 11, l1)
+    _pf(f, p + d0 + d1, l1)
+    _pf(f, p + d0 + d1 + 11, l1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -498,7 +499,7 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
         if k < n:
             r = k & (_RING - 1)
             p, t0, t1, t2, t3, sx, sy, o = _creep_cell(pk, hd, a_over_b[k], ux[k], uy[k], uphi[k])
-            _creep_prefetch(pk, d0, d1, d2, p, True)
+            _creep_prefetch(pk, d0, d1, p, True)
             prefetch_write(out, 3 * k)
             if (k & 7) == 0:  # the input streams, 64 queries ahead
                 prefetch_l1(a_over_b, k + 64)
@@ -1104,7 +1105,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
                 rec[r, s, 5] = fys
                 rec[r, s, 6] = mzs
                 if fxs != 0.0:
-                    _creep_prefetch(pk, d0, d1, d2, p, False)
+                    _creep_prefetch(pk, d0, d1, p, False)
         j = m - _AHEAD
         if j >= 0:
             r = j & (_RING - 1)

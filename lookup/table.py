@@ -210,7 +210,7 @@ class Table:
                                 self.kalker_log_ab, self.kalker_c)
         parts = kernels.unpack(self._pk)
         self.pose_valid: np.ndarray = parts["valid"]  # (ty, roll, yaw, slot) bool
-        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, a view of the block
+        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, as in the block
 
     @property
     def pose_values(self) -> np.ndarray:

@@ -34,6 +34,9 @@ def test_pack_unpack_round_trip_and_read_only():
             continue
         np.testing.assert_array_equal(got[name] != 0 if name == "valid" else got[name], want)
     assert got["F"].dtype == np.float32
+    # t paired: at t cell j, nodes j and j + 1 side by side
+    np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 0], p["F"][:, :, :-1])
+    np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 1], p["F"][:, :, 1:])
     assert pk[kernels.H_LENGTH] == pk.size and pk[kernels.H_VERSION] == kernels.PACK_VERSION
     assert (pk[kernels.H_SCALE], pk[kernels.H_G], kernels.slot_count(pk)) == (3.0, 8e10, 3)
     with pytest.raises(ValueError):
@@ -115,29 +118,31 @@ def test_blend_rows_gives_the_bits_of_the_scalar_tree(nf):
 
 
 @numba.njit
-def _pairs(src, q, w, t):
+def _pairs(src, q, w, t, d):
     return blend_pairs(src, (q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]),
-                       (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), t)
+                       (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), t, d)
 
 
 def test_blend_pairs_gives_the_bits_of_the_scalar_lerp_and_tree():
-    """Each output i: the tree of w_c ((1 - t) src[q_c + i] + t src[q_c + 3 + i]) over the 8
-    corner groups, bit for bit; t = 0 and t = 1 return the first and second node exactly, and
-    a group that ends the array reads only one value past it (the packed block's closing zero);
-    the float32 nodes are widened exactly, the arithmetic is float64."""
+    """Each output i: the tree of w_c ((1 - t) src[q_c + i] + t src[q_c + d + i]) over the 8
+    corner groups, bit for bit (sigma step d = 3 and the packed block's 6); t = 0 and t = 1
+    return the first and second node exactly, and a group that ends the array reads only one
+    value past it (the packed block's closing zero); the float32 nodes are widened exactly,
+    the arithmetic is float64."""
     rng = np.random.default_rng(5)
     src = rng.normal(size=97).astype(np.float32)  # the packed block's float32 creep forces
     wide = src.astype(np.float64)
-    q = rng.integers(0, 97 - 7, 8)
-    q[7] = 97 - 7  # the last group: its fourth lane reads src[96], the closing value
-    w = rng.random(8)
-    for t in (0.0, 0.37, 1.0):
-        want = []
-        for i in range(3):
-            p = w * ((1.0 - t) * wide[q + i] + t * wide[q + 3 + i])
-            want.append(((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])))
-        np.testing.assert_array_equal(_pairs(src, q, w, t), want)
-    one = np.zeros(8)
-    one[2] = 1.0
-    np.testing.assert_array_equal(_pairs(src, q, one, 0.0), src[q[2]:q[2] + 3])
-    np.testing.assert_array_equal(_pairs(src, q, one, 1.0), src[q[2] + 3:q[2] + 6])
+    for d in (3, 6):
+        q = rng.integers(0, 97 - 4 - d, 8)
+        q[7] = 97 - 4 - d  # the last group: its fourth lane reads src[96], the closing value
+        w = rng.random(8)
+        for t in (0.0, 0.37, 1.0):
+            want = []
+            for i in range(3):
+                p = w * ((1.0 - t) * wide[q + i] + t * wide[q + d + i])
+                want.append(((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])))
+            np.testing.assert_array_equal(_pairs(src, q, w, t, d), want)
+        one = np.zeros(8)
+        one[2] = 1.0
+        np.testing.assert_array_equal(_pairs(src, q, one, 0.0, d), src[q[2]:q[2] + 3])
+        np.testing.assert_array_equal(_pairs(src, q, one, 1.0, d), src[q[2] + d:q[2] + d + 3])
