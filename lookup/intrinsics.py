@@ -43,8 +43,8 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["blend_pairs", "blend_rows", "borrow", "float32_words", "load", "prefetch",
-           "prefetch_l1", "prefetch_write"]
+__all__ = ["blend_pairs", "blend_rows", "borrow", "float32_words", "load", "lowest_bit",
+           "prefetch", "prefetch_l1", "prefetch_write"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -97,6 +97,20 @@ def load(typingctx, arr, index):
         return builder.load(builder.gep(ary.data, [index], inbounds=True))
 
     return sig, codegen
+
+
+@intrinsic
+def lowest_bit(typingctx, x):
+    """Index of the lowest set bit of the integer ``x`` != 0 (``llvm.cttz``, one instruction):
+    the kernels walk the set bits of a slot mask instead of testing every slot (a branch per
+    slot, which mispredicts on random poses)."""
+    if not isinstance(x, numba.types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 1))
+
+    return x(x), codegen
 
 
 @intrinsic

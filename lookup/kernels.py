@@ -65,6 +65,7 @@ from lookup.intrinsics import (
     borrow,
     float32_words,
     load,
+    lowest_bit,
     prefetch,
     prefetch_l1,
     prefetch_write,
@@ -560,13 +561,14 @@ def _pose_prefetch_records(pk, i0, i1, i2, c, nf):
     mask = _cell_mask(pk, c)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
     nslot = int(pk[H_NSLOT])
-    for s in range(nslot):
-        if (mask >> s) & 1:
-            _prefetch_corners(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, node, s0, s1,
-                              s2, RECORD_A)
-            if nf > RECORD_A:
-                _prefetch_corners(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, node, s0,
-                                  s1, s2, RECORD_B)
+    while mask:
+        s = lowest_bit(mask)
+        mask &= mask - 1
+        _prefetch_corners(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, node, s0, s1, s2,
+                          RECORD_A)
+        if nf > RECORD_A:
+            _prefetch_corners(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, node, s0, s1,
+                              s2, RECORD_B)
 
 
 @numba.njit(cache=True, inline="always")
@@ -661,34 +663,41 @@ def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
 def _geometry(pk, located, right, nan_outside, nf, fill, out, valid):
     """`geometry_point` for the first ``nf`` fields of the pose ``located`` by `_pose_locate`;
     the rows of invalid slots are set to NaN when ``fill``, else left as they are (the forces
-    path reads valid rows only)."""
+    path reads valid rows only). Returns (outside, the bit mask of the valid slots).
+
+    The slot loops walk the set bits of a mask (`lookup.intrinsics.lowest_bit`): a test per
+    slot is a branch that mispredicts on random poses."""
     i0, i1, i2, t0, t1, t2, outside, c = located
-    mask = _cell_mask(pk, c)
     node, s0, s1, s2 = _pose_steps(pk, i0, i1, i2)
-    blank = outside and nan_outside
-    bits = 0  # the valid slots, written to ``valid`` once at the end
+    todo = 0 if outside and nan_outside else _cell_mask(pk, c)  # slots with a contact here
+    bits = 0
     best = -1
     best_w = 0.0
-    for s in range(out.shape[0]):
-        if (mask >> s) & 1 and not blank:  # else no contact of the slot in this cell
-            w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s)
-            if wv >= 0.5:
-                bits |= 1 << s
-                _slot_values(pk, s, w, j, v, ref, wv, nf, right, out)
-                continue
-            if wv > best_w:
-                best_w = wv
-                best = s
-        if fill:
-            for f in range(nf):
-                out[s, f] = math.nan
+    while todo:
+        s = lowest_bit(todo)
+        todo &= todo - 1
+        w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s)
+        if wv >= 0.5:
+            bits |= 1 << s
+            _slot_values(pk, s, w, j, v, ref, wv, nf, right, out)
+        elif wv > best_w:
+            best_w = wv
+            best = s
     if bits == 0 and best >= 0:
         w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, best)
         bits = 1 << best
         _slot_values(pk, best, w, j, v, ref, wv, nf, right, out)
-    for s in range(out.shape[0]):
+    nslot = out.shape[0]
+    if fill:
+        rest = ((1 << nslot) - 1) & ~bits
+        while rest:
+            s = lowest_bit(rest)
+            rest &= rest - 1
+            for f in range(nf):
+                out[s, f] = math.nan
+    for s in range(nslot):
         valid[s] = (bits >> s) & 1 != 0
-    return outside
+    return outside, bits
 
 
 @numba.njit(cache=True)
@@ -703,7 +712,7 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
     """
     pk = borrow(pk)
     return _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside, NFIELD,
-                     True, out, valid)
+                     True, out, valid)[0]
 
 
 @numba.njit(cache=True)
@@ -734,7 +743,7 @@ def _geometry_pipeline(pk, ty, roll, yaw, right, nan_outside, out, valid, outsid
         k = i - 2 * _POSE_AHEAD
         if k >= 0:
             outside[k] = _geometry(pk, _located(cells, fracs, flags, k), right, nan_outside,
-                                   NFIELD, True, out[k], valid[k])
+                                   NFIELD, True, out[k], valid[k])[0]
 
 
 @numba.njit(cache=True, inline="always")
@@ -778,12 +787,12 @@ def share_load(gap, k, loaded, N):
     lo = math.inf
     kmin = 0.0
     ncand = 0
-    for s in range(gap.shape[0]):
-        if loaded[s]:
-            ncand += 1
-            if gap[s] < lo:
-                lo = gap[s]
-                kmin = k[s]
+    for s in range(gap.shape[0]):  # selects, not branches (they would mispredict)
+        on = loaded[s]
+        ncand += on
+        g = gap[s] if on else math.inf
+        kmin = k[s] if g < lo else kmin
+        lo = min(g, lo)
     if lo == math.inf:
         return math.nan
     hi = lo + np.cbrt(N / kmin) ** 2
@@ -924,15 +933,23 @@ def _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
 
 
 @numba.njit(cache=True, inline="always")
-def _invalid_row(out, s):
-    """Row ``s`` of the per-contact outputs set to NaN (a slot without a contact)."""
-    for j in range(NFORCE):
-        out[s, j] = math.nan
+def _invalid_rows(out, bits, creep_outside):
+    """The per-contact output rows of the slots not in ``bits`` set to NaN (no contact there),
+    and ``creep_outside`` cleared."""
+    for s in range(out.shape[0]):
+        creep_outside[s] = False
+    rest = ((1 << out.shape[0]) - 1) & ~bits
+    while rest:
+        s = lowest_bit(rest)
+        rest &= rest - 1
+        for j in range(NFORCE):
+            out[s, j] = math.nan
 
 
 @numba.njit(cache=True, inline="always")
-def _resultant(out, valid, right, delta, res):
-    """Sum of the valid contacts of ``out`` into ``res``: Fx, Fy, Fz of the rail on the wheel
+def _resultant(out, bits, right, delta, res):
+    """Sum of the valid contacts (mask ``bits``) of ``out`` into ``res``: Fx, Fy, Fz of the rail
+    on the wheel
     in the track frame (N; left (Fy, Fz) = Fy (cos g, sin g) + N (-sin g, cos g), right
     Fy (cos g, -sin g) + N (sin g, cos g)), total N (N), and the approach ``delta`` (m)."""
     side = -1.0 if right else 1.0
@@ -940,19 +957,19 @@ def _resultant(out, valid, right, delta, res):
     FY = 0.0
     FZ = 0.0
     NT = 0.0
-    any_valid = False
-    for s in range(out.shape[0]):
-        if valid[s]:
-            any_valid = True
-            Fy = out[s, 1]
-            N = out[s, 3]
-            sg = math.sin(out[s, 7])
-            cg = math.cos(out[s, 7])
-            FX += out[s, 0]
-            FY += Fy * cg - side * N * sg
-            FZ += side * Fy * sg + N * cg
-            NT += N
-    if not any_valid:
+    b = bits
+    while b:
+        s = lowest_bit(b)
+        b &= b - 1
+        Fy = out[s, 1]
+        N = out[s, 3]
+        sg = math.sin(out[s, 7])
+        cg = math.cos(out[s, 7])
+        FX += out[s, 0]
+        FY += Fy * cg - side * N * sg
+        FZ += side * Fy * sg + N * cg
+        NT += N
+    if bits == 0:
         FX = FY = FZ = NT = math.nan
     res[0] = FX
     res[1] = FY
@@ -979,19 +996,18 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     Returns ``outside`` (pose).
     """
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
-    outside = _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside,
-                        _NF_FORCES, False, geo, valid)
+    outside, bits = _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside,
+                              _NF_FORCES, False, geo, valid)
     delta = _approach(geo, valid, load, load_is_approach)
     side = -1.0 if right else 1.0
     d0, d1, d2 = _creep_strides(pk)
-    for s in range(geo.shape[0]):
-        if not valid[s]:
-            creep_outside[s] = False
-            _invalid_row(out, s)
-            continue
+    _invalid_rows(out, bits, creep_outside)
+    todo = bits
+    while todo:
+        s = lowest_bit(todo)
+        todo &= todo - 1
         N, a, b, p0, pen = _normal_contact(geo, s, delta)
         _write_contact(out, s, geo, N, a, b, p0, pen)
-        creep_outside[s] = False
         out[s, 0] = out[s, 1] = out[s, 2] = 0.0
         if N > 0.0:
             p, t0, t1, t2, t3, fxs, fys, mzs, co = _creep_record(pk, N, a, b, xi[s], eta[s],
@@ -999,7 +1015,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
             creep_outside[s] = co
             out[s, 0], out[s, 1], out[s, 2] = _creep_forces(pk, d0, d1, d2, p, t0, t1, t2,
                                                              t3, fxs, fys, mzs)
-    _resultant(out, valid, right, delta, res)
+    _resultant(out, bits, right, delta, res)
     return outside
 
 
@@ -1026,14 +1042,14 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
                      nan_outside, out, res, valid, outside, creep_outside,
                      np.empty((nslot, NFIELD)), np.zeros((_RING, nslot), dtype=np.int64),
                      np.zeros((_RING, nslot, 7)), np.empty(_RING),
-                     np.empty((_RING, 4), dtype=np.int64), np.empty((_RING, 3)),
-                     np.empty(_RING, dtype=np.bool_))
+                     np.zeros(_RING, dtype=np.int64), np.empty((_RING, 4), dtype=np.int64),
+                     np.empty((_RING, 3)), np.empty(_RING, dtype=np.bool_))
 
 
 @numba.njit(cache=True)
 def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
                      nan_outside, out, res, valid, outside, creep_outside, geo, cell, rec, delta,
-                     cells, fracs, flags):
+                     masks, cells, fracs, flags):
     """`forces_kernel` with its work arrays (held by the caller, so borrowed here: the slices
     the contact stage takes of them count no references) and its ring of located poses
     (`_locate_ahead`: each pose located once, not once per stage)."""
@@ -1043,7 +1059,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
     xi, eta, phi, mu = borrow(xi), borrow(eta), borrow(phi), borrow(mu)
     out, valid, creep_outside = borrow(out), borrow(valid), borrow(creep_outside)
     geo, cell, rec, delta = borrow(geo), borrow(cell), borrow(rec), borrow(delta)
-    cells, fracs, flags = borrow(cells), borrow(fracs), borrow(flags)
+    masks, cells, fracs, flags = borrow(masks), borrow(cells), borrow(fracs), borrow(flags)
     nslot = int(pk[H_NSLOT])
     d0, d1, d2 = _creep_strides(pk)
     side = -1.0 if right else 1.0
@@ -1074,23 +1090,26 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
         if 0 <= k < n:
             r = k & (_RING - 1)
             v = valid[k]
-            outside[k] = _geometry(pk, _located(cells, fracs, flags, k), right, nan_outside,
-                                   _NF_FORCES, False, geo, v)
+            outside[k], bits = _geometry(pk, _located(cells, fracs, flags, k), right,
+                                         nan_outside, _NF_FORCES, False, geo, v)
+            masks[r] = bits
             delta[r] = _approach(geo, v, load[k], load_is_approach)
-            for s in range(nslot):
-                creep_outside[k, s] = False
-                if not valid[k, s]:
-                    _invalid_row(out[k], s)
-                    continue
+            _invalid_rows(out[k], bits, creep_outside[k])
+            while bits:
+                s = lowest_bit(bits)
+                bits &= bits - 1
                 N, a, b, p0, pen = _normal_contact(geo, s, delta[r])
                 _write_contact(out[k], s, geo, N, a, b, p0, pen)
         m = k - _SPLIT
         if 0 <= m < n:
             r = m & (_RING - 1)
-            for s in range(nslot):
+            bits = masks[r]
+            while bits:
+                s = lowest_bit(bits)
+                bits &= bits - 1
                 rec[r, s, 4] = 0.0
                 N = out[m, s, 3]
-                if not (valid[m, s] and N > 0.0):
+                if not N > 0.0:
                     continue
                 p, t0, t1, t2, t3, fxs, fys, mzs, co = _creep_record(
                     pk, N, out[m, s, 4], out[m, s, 5], xi[m, s], eta[m, s], phi[m, s],
@@ -1109,9 +1128,11 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
         j = m - _AHEAD
         if j >= 0:
             r = j & (_RING - 1)
-            for s in range(nslot):
-                if valid[j, s]:
-                    out[j, s, 0], out[j, s, 1], out[j, s, 2] = _creep_forces(
-                        pk, d0, d1, d2, cell[r, s], rec[r, s, 0], rec[r, s, 1], rec[r, s, 2],
-                        rec[r, s, 3], rec[r, s, 4], rec[r, s, 5], rec[r, s, 6])
-            _resultant(out[j], valid[j], right, delta[r], res[j])
+            bits = masks[r]
+            while bits:
+                s = lowest_bit(bits)
+                bits &= bits - 1
+                out[j, s, 0], out[j, s, 1], out[j, s, 2] = _creep_forces(
+                    pk, d0, d1, d2, cell[r, s], rec[r, s, 0], rec[r, s, 1], rec[r, s, 2],
+                    rec[r, s, 3], rec[r, s, 4], rec[r, s, 5], rec[r, s, 6])
+            _resultant(out[j], masks[r], right, delta[r], res[j])

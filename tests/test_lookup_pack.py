@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lookup import kernels
-from lookup.intrinsics import blend_pairs, blend_rows, borrow
+from lookup.intrinsics import blend_pairs, blend_rows, borrow, lowest_bit
 
 
 def _parts(rng, shape=(5, 4, 1), nslot=3):
@@ -146,3 +146,18 @@ def test_blend_pairs_gives_the_bits_of_the_scalar_lerp_and_tree():
         one[2] = 1.0
         np.testing.assert_array_equal(_pairs(src, q, one, 0.0, d), src[q[2]:q[2] + 3])
         np.testing.assert_array_equal(_pairs(src, q, one, 1.0, d), src[q[2] + d:q[2] + d + 3])
+
+
+@numba.njit
+def _lowest_bits(xs):
+    out = np.empty(xs.size, dtype=np.int64)
+    for i in range(xs.size):
+        out[i] = lowest_bit(xs[i])
+    return out
+
+
+def test_lowest_bit_is_the_index_of_the_lowest_set_bit():
+    rng = np.random.default_rng(9)
+    xs = np.concatenate([1 << np.arange(63), rng.integers(1, 2**62, 1000)]).astype(np.int64)
+    want = [(int(x) & -int(x)).bit_length() - 1 for x in xs]
+    np.testing.assert_array_equal(_lowest_bits(xs), want)
