@@ -862,6 +862,32 @@ def _normal_contact(geo, s, delta):
 
 
 @numba.njit(cache=True, inline="always")
+def _sole_contact(geo, s, delta, N, cbrt_N):
+    """`_normal_contact` of the one valid slot ``s`` of a pose that carries the whole load
+    ``N`` > 0 (N), whose cube root ``cbrt_N`` the caller computed off the critical path: N_k = N
+    exactly (what k (delta - gap)^1.5 gives to rounding), a = a1 N^(1/3), b = b1 N^(1/3)."""
+    a = geo[s, _A1] * cbrt_N
+    b = geo[s, _B1] * cbrt_N
+    return N, a, b, 1.5 * N / (math.pi * a * b), delta - geo[s, _GAP]
+
+
+@numba.njit(cache=True, inline="always")
+def _contacts(geo, s, delta, sole, N, cbrt_N):
+    """`_sole_contact` when ``sole`` (one valid slot, a total load N > 0), else
+    `_normal_contact`."""
+    if sole:
+        return _sole_contact(geo, s, delta, N, cbrt_N)
+    return _normal_contact(geo, s, delta)
+
+
+@numba.njit(cache=True, inline="always")
+def _sole(bits, load, load_is_approach):
+    """True when the pose's total load ``load`` > 0 goes to its one valid slot (``bits`` has
+    one bit set)."""
+    return not load_is_approach and load > 0.0 and bits != 0 and (bits & (bits - 1)) == 0
+
+
+@numba.njit(cache=True, inline="always")
 def _creep_record(pk, N, a, b, xi, eta, phi, mu, side):
     """Creep record of a contact with load N > 0 (N) and semi-axes a, b (m):
     (p, t0, t1, t2, t3, fx_scale, fy_scale, mz_scale, outside), the flat creep cell and
@@ -996,9 +1022,11 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     Returns ``outside`` (pose).
     """
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
+    cbrt_load = np.cbrt(load)  # independent of the geometry: its latency overlaps it
     outside, bits = _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside,
                               _NF_FORCES, False, geo, valid)
     delta = _approach(geo, valid, load, load_is_approach)
+    sole = _sole(bits, load, load_is_approach)
     side = -1.0 if right else 1.0
     d0, d1, d2 = _creep_strides(pk)
     _invalid_rows(out, bits, creep_outside)
@@ -1006,7 +1034,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     while todo:
         s = lowest_bit(todo)
         todo &= todo - 1
-        N, a, b, p0, pen = _normal_contact(geo, s, delta)
+        N, a, b, p0, pen = _contacts(geo, s, delta, sole, load, cbrt_load)
         _write_contact(out, s, geo, N, a, b, p0, pen)
         out[s, 0] = out[s, 1] = out[s, 2] = 0.0
         if N > 0.0:
@@ -1090,15 +1118,17 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
         if 0 <= k < n:
             r = k & (_RING - 1)
             v = valid[k]
+            cbrt_load = np.cbrt(load[k])  # independent of the geometry: its latency overlaps it
             outside[k], bits = _geometry(pk, _located(cells, fracs, flags, k), right,
                                          nan_outside, _NF_FORCES, False, geo, v)
             masks[r] = bits
             delta[r] = _approach(geo, v, load[k], load_is_approach)
+            sole = _sole(bits, load[k], load_is_approach)
             _invalid_rows(out[k], bits, creep_outside[k])
             while bits:
                 s = lowest_bit(bits)
                 bits &= bits - 1
-                N, a, b, p0, pen = _normal_contact(geo, s, delta[r])
+                N, a, b, p0, pen = _contacts(geo, s, delta[r], sole, load[k], cbrt_load)
                 _write_contact(out[k], s, geo, N, a, b, p0, pen)
         m = k - _SPLIT
         if 0 <= m < n:
