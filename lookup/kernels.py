@@ -961,13 +961,13 @@ def _creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
 @numba.njit(cache=True, inline="always")
 def _invalid_rows(out, bits, creep_outside):
     """The per-contact output rows of the slots not in ``bits`` set to NaN (no contact there),
-    and ``creep_outside`` cleared."""
-    for s in range(out.shape[0]):
-        creep_outside[s] = False
+    their ``creep_outside`` False (slot by slot: a clearing loop over all slots became a
+    memset call)."""
     rest = ((1 << out.shape[0]) - 1) & ~bits
     while rest:
         s = lowest_bit(rest)
         rest &= rest - 1
+        creep_outside[s] = False
         for j in range(NFORCE):
             out[s, j] = math.nan
 
@@ -1036,6 +1036,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
         todo &= todo - 1
         N, a, b, p0, pen = _contacts(geo, s, delta, sole, load, cbrt_load)
         _write_contact(out, s, geo, N, a, b, p0, pen)
+        creep_outside[s] = False
         out[s, 0] = out[s, 1] = out[s, 2] = 0.0
         if N > 0.0:
             p, t0, t1, t2, t3, fxs, fys, mzs, co = _creep_record(pk, N, a, b, xi[s], eta[s],
@@ -1130,6 +1131,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
                 bits &= bits - 1
                 N, a, b, p0, pen = _contacts(geo, s, delta[r], sole, load[k], cbrt_load)
                 _write_contact(out[k], s, geo, N, a, b, p0, pen)
+                creep_outside[k, s] = False
         m = k - _SPLIT
         if 0 <= m < n:
             r = m & (_RING - 1)
