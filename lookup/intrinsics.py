@@ -43,8 +43,8 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["blend_pairs", "blend_rows", "borrow", "float32_words", "load", "lowest_bit",
-           "prefetch", "prefetch_l1", "prefetch_write"]
+__all__ = ["bits_to_float", "blend_pairs", "blend_rows", "borrow", "float32_words",
+           "float_to_bits", "load", "lowest_bit", "prefetch", "prefetch_l1", "prefetch_write"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -97,6 +97,31 @@ def load(typingctx, arr, index):
         return builder.load(builder.gep(ary.data, [index], inbounds=True))
 
     return sig, codegen
+
+
+@intrinsic
+def float_to_bits(typingctx, x):
+    """The bit pattern of the float64 ``x`` as an int64."""
+    if x != numba.types.float64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return numba.types.int64(x), codegen
+
+
+@intrinsic
+def bits_to_float(typingctx, i):
+    """The float64 whose bit pattern is the int64 ``i``."""
+    if not isinstance(i, numba.types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        v = context.cast(builder, args[0], signature.args[0], numba.types.int64)
+        return builder.bitcast(v, ir.DoubleType())
+
+    return numba.types.float64(i), codegen
 
 
 @intrinsic

@@ -58,6 +58,7 @@ import math
 import numba
 import numpy as np
 
+from lookup.cube_root import cbrt
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
 from lookup.intrinsics import (
     blend_pairs,
@@ -795,11 +796,11 @@ def share_load(gap, k, loaded, N):
         lo = min(g, lo)
     if lo == math.inf:
         return math.nan
-    hi = lo + np.cbrt(N / kmin) ** 2
+    hi = lo + cbrt(N / kmin) ** 2
     if ncand == 1:  # one contact: the closed form
         return hi
     g0 = lo
-    m = np.cbrt(N)
+    m = cbrt(N)
     d = hi
     for _ in range(_NEWTON_MAXITER):
         F = 0.0
@@ -816,7 +817,7 @@ def share_load(gap, k, loaded, N):
             lo = d
         else:
             return d
-        c = np.cbrt(F)  # phi = c^2 - m^2 = (c + m) (F - N) / (c^2 + c m + m^2): no cancellation
+        c = cbrt(F)  # phi = c^2 - m^2 = (c + m) (F - N) / (c^2 + c m + m^2): no cancellation
         phi = (c + m) * (F - N) / (c * c + c * m + m * m)
         dn = d - 1.5 * phi * c / dF  # phi / phi', phi' = (2/3) dF / c
         # quadratic convergence: the error after a step below 1e-8 (hi - lo) is far below
@@ -854,7 +855,7 @@ def _normal_contact(geo, s, delta):
     b = 0.0
     p0 = 0.0
     if N > 0.0:
-        c = np.cbrt(N)
+        c = cbrt(N)
         a = geo[s, _A1] * c
         b = geo[s, _B1] * c
         p0 = 1.5 * N / (math.pi * a * b)
@@ -1022,7 +1023,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     Returns ``outside`` (pose).
     """
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
-    cbrt_load = np.cbrt(load)  # independent of the geometry: its latency overlaps it
+    cbrt_load = cbrt(load)  # independent of the geometry: its latency overlaps it
     outside, bits = _geometry(pk, _pose_locate(pk, ty, roll, yaw, right), right, nan_outside,
                               _NF_FORCES, False, geo, valid)
     delta = _approach(geo, valid, load, load_is_approach)
@@ -1119,7 +1120,7 @@ def _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach
         if 0 <= k < n:
             r = k & (_RING - 1)
             v = valid[k]
-            cbrt_load = np.cbrt(load[k])  # independent of the geometry: its latency overlaps it
+            cbrt_load = cbrt(load[k])  # independent of the geometry: its latency overlaps it
             outside[k], bits = _geometry(pk, _located(cells, fracs, flags, k), right,
                                          nan_outside, _NF_FORCES, False, geo, v)
             masks[r] = bits
