@@ -68,6 +68,28 @@ def test_attributes_and_completion_marker(tiny_table):
     assert set(fmt.RUNTIME_ARRAYS) <= set(attrs["manifest"])
 
 
+def test_kalker_group_spans_every_contact_and_holds_kalkers_coefficients(tiny_table):
+    """kalker/ is uniform in ln(a/b), covers the creep axis and every valid contact's a/b (so
+    the forces never clamp it), holds Kalker's c_ij at its nodes, and interpolates the pose
+    table's own c_ij (exact Kalker at each contact) to 1e-5."""
+    from tablegen.kalker import creep_coefficients
+
+    arr = _arrays(tiny_table)
+    x = arr["kalker/log_ab"]
+    assert np.allclose(np.diff(x), x[1] - x[0], rtol=1e-9, atol=0)
+    valid = arr["pose/valid"] != 0
+    lab = np.log(arr["pose/a_over_b"][valid])
+    assert x[0] <= min(lab.min(), arr["creep/log_ab"][0])
+    assert x[-1] >= max(lab.max(), arr["creep/log_ab"][-1])
+    c = creep_coefficients(np.exp(x), Material().nu)
+    for name in ("c11", "c22", "c23"):
+        np.testing.assert_array_equal(arr[f"kalker/{name}"], getattr(c, name))
+    got = lookup.open_table(tiny_table).kalker(np.exp(lab))
+    for name in ("c11", "c22", "c23"):
+        np.testing.assert_allclose(got[name], arr[f"pose/{name}"][valid], rtol=1e-5,
+                                   err_msg=name)
+
+
 def test_node_values_equal_direct_path(tiny_table):
     """A table node holds exactly what the direct search/Hertz/Kalker returns at that pose."""
     arr = _arrays(tiny_table)
