@@ -1056,13 +1056,14 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     ``out`` (n, nslot, NFORCE), ``res`` (n, NRESULTANT), ``valid`` (n, nslot),
     ``outside`` (n,) and ``creep_outside`` (n, nslot) bool.
 
-    Same arithmetic as `forces_point` (bit for bit), software-pipelined: the input lines of
-    pose k + 76 are prefetched (11-13 % off 200 000 poses), pose k + 2 _POSE_AHEAD + _AHEAD
-    is located (once: the later stages read the ring of `_locate_ahead`) and its cell mask and
-    output lines are prefetched, then the records of the slots in the mask of pose
-    k + _POSE_AHEAD + _AHEAD; pose k + _AHEAD goes through geometry, load sharing and Hertz,
-    and the creep-table lines of its contacts are prefetched; pose k gets its creep forces and
-    resultant. (With the slot's flag and fields in one record and the prefetch guided by the
+    Same arithmetic as `forces_point` (bit for bit), software-pipelined, with D = _AHEAD,
+    S = _SPLIT, P = _POSE_AHEAD: the input lines of pose k + 76 are prefetched (11-13 % off
+    200 000 poses), pose k + 2P + S + D is located (once: the later stages read the ring of
+    `_locate_ahead`) and its cell mask and output lines are prefetched, then the records of the
+    slots in the mask of pose k + P + S + D; pose k + S + D goes through geometry, load sharing
+    and Hertz; pose k + D gets its creep cells (a/b, c_ij, reduced creepages) and their lines
+    are prefetched; pose k gets its creep forces and resultant. (With the slot's flag and
+    fields in one record and the prefetch guided by the
     mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
     separate flag and field arrays cost more than it saved. The forces read record block A
     only: 8 words (one line) per corner and slot instead of 20.)
