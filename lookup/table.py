@@ -29,7 +29,8 @@ Out of range (``outside=``): "raise" (default, OutsideTableError naming the quer
 range), "clamp" (clamp to the table edge and flag in ``outside``), "nan" (NaN results, flagged).
 Load sharing: N_k = k_k (delta - gap_k)^1.5 with a common approach delta, solved for the total
 N (``N=``) or with delta given (``approach=``); then a = a1 N_k^(1/3), b = b1 N_k^(1/3),
-p0 = 3 N_k/(2 pi a b), reduced creepages (`lookup.similarity`), F = mu N_k f,
+p0 = 3 N_k/(2 pi a b), reduced creepages (`lookup.similarity`, with Kalker's c_ij of the
+table's kalker/ group at a/b: `Table.kalker`), F = mu N_k f,
 Mz = mu N_k sqrt(ab) mz. A table is immutable once open; reads are thread-safe.
 """
 
