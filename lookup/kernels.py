@@ -58,8 +58,8 @@ import math
 import numba
 import numpy as np
 
-from lookup.cube_root import cbrt
 from lookup.format import FORCES_NFIELD, POSE_FIELD_INDEX
+from lookup.inline_math import cbrt, sincos
 from lookup.intrinsics import (
     blend_pairs,
     blend_rows,
@@ -990,8 +990,7 @@ def _resultant(out, bits, right, delta, res):
         b &= b - 1
         Fy = out[s, 1]
         N = out[s, 3]
-        sg = math.sin(out[s, 7])
-        cg = math.cos(out[s, 7])
+        sg, cg = sincos(out[s, 7])
         FX += out[s, 0]
         FY += Fy * cg - side * N * sg
         FZ += side * Fy * sg + N * cg
