@@ -1,6 +1,7 @@
 """Benchmarks of one table on this machine: table lookup vs direct FASTSIM vs scipy RGI.
 
-Measured in one run (best of ``repeat`` timings, after compilation; kernels single-threaded).
+Measured in one run (best of ``repeat`` timings, after compilation; kernels single-threaded;
+the creep lookup, RGI and the two direct FASTSIMs of the ratios timed in turns).
 Each operation is timed on two clocks: the CPU time of the process (``seconds``, the cost of
 the operation, used for the ratios and targets) and the wall time (``wall_seconds_per_op``,
 which on a machine shared with other jobs also holds the time spent waiting for a core):
@@ -112,6 +113,27 @@ class _Clock:
         self.wall[key] = wall / per
         return cpu / per
 
+    def best_interleaved(self, fns: dict[str, tuple[Callable[[], Any], int, int]]
+                         ) -> dict[str, float]:
+        """`best` of several operations {key: (fn, repeat, per)} timed in turns (a, b, c, a,
+        b, c, ...), so that a ratio of two of them is not skewed by the machine's speed
+        drifting between their measurements (this VM's does, by up to 2x within a minute).
+        Each timed call follows an untimed one of the same operation, so that each runs with
+        its own data in the caches, as in `best`."""
+        wall = dict.fromkeys(fns, math.inf)
+        cpu = dict.fromkeys(fns, math.inf)
+        for i in range(max(r for _, r, _ in fns.values())):
+            for key, (fn, repeat, _) in fns.items():
+                if i < repeat:
+                    fn()
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    fn()
+                    wall[key] = min(wall[key], time.perf_counter() - t0)
+                    cpu[key] = min(cpu[key], time.process_time() - c0)
+        for key, (_, _, per) in fns.items():
+            self.wall[key] = wall[key] / per
+        return {key: cpu[key] / per for key, (_, _, per) in fns.items()}
+
 
 @numba.njit(cache=True)
 def _user_creep_loop(args, a, b, p0, mu, c11, c22, c23, xi, eta, phi):
@@ -198,28 +220,29 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
     ab, ux, uy, uphi = _creep_queries(table, rng, n)
     out = np.empty((n, 3))
     flags = np.empty(n, dtype=np.bool_)
-    sec["creep_lookup"] = clock.best("creep_lookup",
-                                     lambda: creep_kernel(args, ab, ux, uy, uphi, out, flags),
-                                     repeat, n)
+    pts = _rgi_points(table, ab, ux, uy, uphi)  # the lookup's n queries: the same batch
+    rgi = RegularGridInterpolator((table.log_ab, table.s, table.t, table.sigma), table.F,
+                                  method="linear")
+    m1, m2 = 200, 20_000
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
-    try:
-        m = 200
-        sec["fastsim_table"] = clock.best("fastsim_table", lambda: fastsim_normalised_batch(
-            ux[:m], uy[:m], uphi[:m], ab[:m], model.nx, model.ny, model.scheme, model.bound), 2, m)
-        m = 20_000
-        sec["fastsim_20x20"] = clock.best("fastsim_20x20", lambda: fastsim_normalised_batch(
-            ux[:m], uy[:m], uphi[:m], ab[:m], 20, 20, model.scheme, model.bound), repeat, m)
+    try:  # the ratios' operations in turns: the machine's speed drifts
+        sec.update(clock.best_interleaved({
+            "creep_lookup": (lambda: creep_kernel(args, ab, ux, uy, uphi, out, flags), repeat,
+                             n),
+            "rgi": (lambda: rgi(pts), repeat, n),
+            "fastsim_20x20": (lambda: fastsim_normalised_batch(
+                ux[:m2], uy[:m2], uphi[:m2], ab[:m2], 20, 20, model.scheme, model.bound),
+                repeat, m2),
+            "fastsim_table": (lambda: fastsim_normalised_batch(
+                ux[:m1], uy[:m1], uphi[:m1], ab[:m1], model.nx, model.ny, model.scheme,
+                model.bound), 2, m1),
+        }))
     finally:
         numba.set_num_threads(threads)
     sec["fastsim_scalar"] = clock.best("fastsim_scalar", lambda: fastsim_normalised(
         ux[0], uy[0], uphi[0], ab[0], model.nx, model.ny, model.scheme, model.bound), repeat)
-
-    pts = _rgi_points(table, ab, ux, uy, uphi)  # the lookup's n queries: the same batch
-    rgi = RegularGridInterpolator((table.log_ab, table.s, table.t, table.sigma), table.F,
-                                  method="linear")
-    sec["rgi"] = clock.best("rgi", lambda: rgi(pts), repeat, n)
 
     ty, roll, yaw, xi, eta, phi, mu, load = _pose_queries(table, rng, n)
     fo = np.empty((n, table.nslot, NFORCE))
