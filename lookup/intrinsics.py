@@ -32,9 +32,14 @@ numba's own vectoriser leaves this loop scalar). Measured on forces: 5-14 % per 
 
 ``blend_pairs(src, q, w, t, d)``: the creep table's 8 corner groups interpolated along sigma
 (nodes ``d`` floats apart) and combined, its 3 outputs in one <4 x double> (creep lookup in
-cache 35 -> 28 ns per query), from
-float32 nodes (`float32_words`: the packed block holds the creep forces in float32, which halves
-the lines a random query reads; creep lookup 54 -> 40-46 ns per random query).
+cache 35 -> 28 ns per query), from float32 nodes (`float32_words`: the packed block holds the
+creep forces in float32, which halves the lines a random query reads; creep lookup 54 -> 40-46
+ns per random query).
+
+``lowest_bit(x)``: ``llvm.cttz``, the index of the lowest set bit: the kernels' slot loops walk
+the set bits of a slot mask (forces 10 % faster on random poses than a test per slot, which
+mispredicts). ``float_to_bits`` / ``bits_to_float``: the bit pattern of a float64 as an int64
+and back (`lookup.inline_math`).
 """
 
 import numba
