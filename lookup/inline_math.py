@@ -15,7 +15,8 @@ their published constants:
 
 tests/test_inline_math.py: cbrt within 1 ulp of numpy's over 620 decades, both signs and the
 subnormals; sin and cos within 1 ulp over [-pi/2, pi/2]. Measured on forces_kernel, 200 000
-random poses: cbrt 282 -> 263 and 288 -> 272 ns per loaded contact.
+random poses (interleaved A/B, two runs each): cbrt 282 -> 263 and 288 -> 272, sincos
+256 -> 243 and 251 -> 241 ns per loaded contact.
 """
 
 import math

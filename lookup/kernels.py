@@ -182,10 +182,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     rec_b = np.zeros(values.shape[:4] + (RECORD_B,))
     rec_b[..., :NFIELD - RECORD_A] = values[..., RECORD_A:]
     F = np.asarray(F, dtype=np.float64)
+    if np.any(np.abs(F) > np.finfo(np.float32).max):
+        raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
     paired = np.stack([F[:, :, :-1], F[:, :, 1:]], axis=4)  # (ab, s, t cell, sigma, 2, 3)
     f32 = np.zeros(2 * (paired.size // 2 + 1), dtype=np.float32)  # >= 1 closing zero
-    if np.any(np.abs(np.asarray(F, dtype=np.float64)) > np.finfo(np.float32).max):
-        raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
     f32[:paired.size] = paired.ravel()
     kx = np.asarray(kalker_log_ab, dtype=np.float64).ravel()
     kinv = inv_step(kx)
@@ -976,9 +976,9 @@ def _invalid_rows(out, bits, creep_outside):
 @numba.njit(cache=True, inline="always")
 def _resultant(out, bits, right, delta, res):
     """Sum of the valid contacts (mask ``bits``) of ``out`` into ``res``: Fx, Fy, Fz of the rail
-    on the wheel
-    in the track frame (N; left (Fy, Fz) = Fy (cos g, sin g) + N (-sin g, cos g), right
-    Fy (cos g, -sin g) + N (sin g, cos g)), total N (N), and the approach ``delta`` (m)."""
+    on the wheel in the track frame (N; left (Fy, Fz) = Fy (cos g, sin g) + N (-sin g, cos g),
+    right Fy (cos g, -sin g) + N (sin g, cos g)), total N (N), and the approach ``delta`` (m);
+    NaN but the approach when no slot is valid."""
     side = -1.0 if right else 1.0
     FX = 0.0
     FY = 0.0
@@ -1062,10 +1062,10 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     slots in the mask of pose k + P + S + D; pose k + S + D goes through geometry, load sharing
     and Hertz; pose k + D gets its creep cells (a/b, c_ij, reduced creepages) and their lines
     are prefetched; pose k gets its creep forces and resultant. (With the slot's flag and
-    fields in one record and the prefetch guided by the
-    mask, the pose prefetch takes 30 % off random poses; the earlier blind prefetch of the
-    separate flag and field arrays cost more than it saved. The forces read record block A
-    only: 8 words (one line) per corner and slot instead of 20.)
+    fields in one record and the prefetch guided by the mask, the pose prefetch takes 30 % off
+    random poses; the earlier blind prefetch of the separate flag and field arrays cost more
+    than it saved. The forces read record block A only: 8 words, one line, per corner and
+    slot.)
     """
     nslot = int(pk[H_NSLOT])
     _forces_pipeline(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, right,
