@@ -5,18 +5,32 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 # numba's on-disk cache does not notice changes in the modules a cached function calls (an
 # inlined lookup kernel inside examples/, say): key the cache folder on all the sources.
-CACHE_KEY := $(shell cat lookup/*.py tablegen/*.py tablegen/contact/*.py examples/*.py 2>/dev/null | sha1sum | cut -c1-12)
+CACHE_KEY := $(shell cat constraints.txt lookup/*.py tablegen/*.py tablegen/contact/*.py examples/*.py 2>/dev/null | sha1sum | cut -c1-12)
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(CACHE_KEY)
 
-.PHONY: install test test-all demo bench lint clean
+.PHONY: install test test-all demo bench lint lock clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+# Exact versions of every package (constraints.txt), the build tools included: the same set on
+# every machine. The project itself is built without isolation by the pinned setuptools.
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --upgrade pip
-	$(BIN)/pip install -e '.[dev]'
+	$(BIN)/pip install -q -c constraints.txt pip setuptools wheel
+	$(BIN)/pip install -c constraints.txt --no-build-isolation -e '.[dev]'
 	touch $(STAMP)
+
+# Refresh the pins: resolve the newest allowed versions in a throw-away venv and write them to
+# constraints.txt. Run `make clean test` on the new set before committing it.
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/pip install -q --upgrade pip setuptools wheel
+	.venv-lock/bin/pip install -q '.[dev]'
+	{ echo "# Exact versions for make install (make lock refreshed them; CPython $$(.venv-lock/bin/python -c 'import platform; print(platform.python_version(), platform.machine())'), $$(date -u +%Y-%m-%d))."; \
+	  .venv-lock/bin/pip freeze --all --exclude wheelrail-tables | sort -f; } > constraints.txt
+	rm -rf .venv-lock
+	@echo "constraints.txt refreshed: run 'make clean test' before committing it"
 
 test: install
 	$(BIN)/pytest -q
@@ -35,4 +49,4 @@ lint: install
 	$(BIN)/ruff check tablegen lookup tests examples
 
 clean:
-	rm -rf $(VENV) .numba_cache .pytest_cache
+	rm -rf $(VENV) .venv-lock .numba_cache .pytest_cache

@@ -21,14 +21,15 @@ finite pose and creepages (reduced creepages may be +-inf), ``a_over_b > 0``, ``
 count) and returns `ERR_LAYOUT` without touching its outputs if it is not this module's.
 
 Cached by numba, keyed on the sources of lookup/ (`_source_key`: numba's own key would miss a
-changed kernel); a first import compiles for about half a minute. Compiled with numpy's error
-model (a division by zero gives inf/NaN as in C: a ``cfunc`` cannot raise, it would print the
-exception and return an undefined value); on valid input the results are those of the Python
-API bit for bit (tests/test_cabi.py).
+changed kernel); nothing is compiled at import, the first `addresses()` call compiles for about
+half a minute. Compiled with numpy's error model (a division by zero gives inf/NaN as in C: a
+``cfunc`` cannot raise, it would print the exception and return an undefined value); on valid
+input the results are those of the Python API bit for bit (tests/test_cabi.py).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import sys
 from pathlib import Path
@@ -55,8 +56,8 @@ from lookup.kernels import (
     geometry_point,
 )
 
-__all__ = ["C_HEADER", "ERR_LAYOUT", "HEADER_PATH", "addresses", "lookup_creep",
-           "lookup_forces", "lookup_geometry", "write_header"]
+# (and lookup_creep, lookup_geometry, lookup_forces: the cfuncs, compiled on first access)
+__all__ = ["C_HEADER", "ERR_LAYOUT", "HEADER_PATH", "addresses", "functions", "write_header"]
 
 #: Return code of every function when ``pk`` is not a packed table of this layout (its version
 #: word differs from `lookup.kernels.PACK_VERSION` or its field count from ``NFIELD``).
@@ -150,16 +151,28 @@ def _compile(key: str):
     return lookup_creep, lookup_geometry, lookup_forces
 
 
-#: The cfuncs (numba ``CFunc``: ``.address``, ``.ctypes``); C types in `C_HEADER`.
-lookup_creep, lookup_geometry, lookup_forces = _compile(_source_key())
-_FUNCTIONS = {"lookup_creep": lookup_creep, "lookup_geometry": lookup_geometry,
-              "lookup_forces": lookup_forces}
+_NAMES = ("lookup_creep", "lookup_geometry", "lookup_forces")
+
+
+@functools.cache
+def functions() -> dict[str, numba.core.ccallback.CFunc]:
+    """The cfuncs by name (numba ``CFunc``: ``.address``, ``.ctypes``; C types in `C_HEADER`),
+    compiled or loaded from the cache on the first call, not at import."""
+    return dict(zip(_NAMES, _compile(_source_key()), strict=True))
 
 
 def addresses() -> dict[str, int]:
     """Integer address of each C function (name -> address), for a host's function pointers
-    (types ``lookup_creep_fn``, ``lookup_geometry_fn``, ``lookup_forces_fn`` of `C_HEADER`)."""
-    return {name: f.address for name, f in _FUNCTIONS.items()}
+    (types ``lookup_creep_fn``, ``lookup_geometry_fn``, ``lookup_forces_fn`` of `C_HEADER`).
+    The first call compiles (about half a minute, then cached on disk)."""
+    return {name: f.address for name, f in functions().items()}
+
+
+def __getattr__(name: str):
+    """``lookup.cabi.lookup_creep`` etc.: the cfunc, compiled on first access."""
+    if name in _NAMES:
+        return functions()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _defines(prefix: str, names: tuple[str, ...]) -> list[str]:

@@ -13,10 +13,12 @@ their published constants:
   for pi/4 < |x| <= pi/2 (flange contacts) the same at pi/2 - |x|, with pi/2 in two parts so
   that the reduction is exact to 1e-21; beyond pi/2 (no contact angle gets there) libm's.
 
-tests/test_inline_math.py: cbrt within 1 ulp of numpy's over 620 decades, both signs and the
-subnormals; sin and cos within 1 ulp over [-pi/2, pi/2]. Measured on forces_kernel, 200 000
-random poses (interleaved A/B, two runs each): cbrt 282 -> 263 and 288 -> 272, sincos
-256 -> 243 and 251 -> 241 ns per loaded contact.
+tests/test_inline_math.py, against the exact values (mpmath): cbrt within 0.67 ulp over 620
+decades, both signs and the subnormals; sin and cos within 1.5 ulp over [-pi/2, pi/2] (measured
+1.03 and 1.40: the kernels drop fdlibm's tail term, so a result is at most one float step from
+the correctly rounded value). The kernels need far less (the tables interpolate to ~1e-3).
+Measured on forces_kernel, 200 000 random poses (interleaved A/B, two runs each): cbrt
+282 -> 263 and 288 -> 272, sincos 256 -> 243 and 251 -> 241 ns per loaded contact.
 """
 
 import math
@@ -92,7 +94,7 @@ def _cos_kernel(x):
 
 @numba.njit(cache=True, inline="always")
 def sincos(x):
-    """(sin x, cos x) of a float64 angle (rad), within 1 ulp for |x| <= pi/2."""
+    """(sin x, cos x) of a float64 angle (rad), within 1.5 ulp for |x| <= pi/2."""
     ax = abs(x)
     if ax <= _PIO4:
         return _sin_kernel(x), _cos_kernel(x)

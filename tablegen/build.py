@@ -26,18 +26,15 @@ from lookup import format as fmt
 from lookup.similarity import creep_from_coordinates
 from tablegen import __version__
 from tablegen.direct import Material, pose_contacts
+from tablegen.extras import require
 from tablegen.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_batch
 from tablegen.grid import CreepGrid, GridError, PoseGrid
 from tablegen.kalker import coefficient_table
+from tablegen.output import BuildError, check_output, work_dir
 from tablegen.placement import Placement
 from tablegen.profiles import Profile
 from tablegen.slots import assign_slots, scatter_to_slots
 from tablegen.writer import TableWriter
-
-
-class BuildError(RuntimeError):
-    """A build that cannot start or continue (existing table, changed configuration, resources)."""
-
 
 SIGN_CONVENTION = (
     "Forces and moments are exerted by the rail on the wheel, in the contact frame (x rolling "
@@ -171,6 +168,7 @@ class _Runner:
         if not tasks:
             return
         if self.scheduler is not None:
+            require("dask.distributed", "dask", "a build on a dask cluster (--scheduler)")
             from dask.distributed import Client, as_completed
 
             own = not isinstance(self.scheduler, Client)
@@ -239,21 +237,14 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", w
         raise GridError("BuildConfig.pose is required")
     t0 = time.perf_counter()
     out = Path(out)
-    work = out.parent / (out.name + ".work")
+    work = work_dir(out)
     ident = config.identity()
+    check_output(out, resume, force)
     _check_resources(config, out)
 
     if out.exists() and not resume:
-        if not force:
-            state = "complete" if fmt.is_complete(out) else "incomplete (an interrupted build)"
-            hint = "--force to replace it"
-            if state != "complete":
-                hint += ", --resume to finish it"
-            raise BuildError(f"{out} exists and is {state}: use {hint}")
         _remove(out)
         shutil.rmtree(work, ignore_errors=True)
-    if resume and out.exists() and fmt.is_complete(out) and not work.exists():
-        raise BuildError(f"{out} is already complete: nothing to resume (use --force to rebuild)")
     work.mkdir(parents=True, exist_ok=True)
     ident_file = work / "config.json"
     if ident_file.exists():

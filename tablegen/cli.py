@@ -5,7 +5,19 @@ import click
 from tablegen import __version__
 
 
-@click.group()
+class _Group(click.Group):
+    """Turns a missing optional dependency into a one-line message (exit code 1)."""
+
+    def invoke(self, ctx: click.Context):
+        from tablegen.extras import MissingExtraError
+
+        try:
+            return super().invoke(ctx)
+        except MissingExtraError as exc:
+            raise click.ClickException(str(exc)) from None
+
+
+@click.group(cls=_Group)
 @click.version_option(__version__, prog_name="tablegen")
 def main() -> None:
     """Wheel-rail contact tables: build, check, inspect and plot."""

@@ -8,10 +8,12 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from tablegen.contact.wheelset import FLANGE_ANGLE, WheelsetFunctions
+from tablegen.extras import require
+
+Figure = require("matplotlib.figure", "plot", "figures").Figure
+FigureCanvasAgg = require("matplotlib.backends.backend_agg", "plot", "figures").FigureCanvasAgg
 
 __all__ = [
     "plot_check_errors",

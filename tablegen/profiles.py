@@ -17,6 +17,7 @@ case-insensitively, ``load(path)`` reads a user's file: ``.json`` analytic defin
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import math
 import os
@@ -43,8 +44,17 @@ from tablegen.standard_profiles import curve_from_definition
 __all__ = ["Profile", "ProfileError", "ProfileFileError", "ProfileRangeError",
            "UnknownProfileError", "load", "available", "LIBRARY_DIR"]
 
-LIBRARY_DIR = Path(__file__).resolve().parent.parent / "profiles"
-"""Folder of the named profile library (``profiles/`` at the repository root)."""
+def _library_dir() -> Path:
+    """The installed package data ``tablegen.library`` (the repository's ``profiles/``, which
+    an editable install maps there), or ``profiles/`` beside a checkout that is not installed."""
+    spec = importlib.util.find_spec("tablegen.library")
+    if spec is not None and spec.origin is not None:
+        return Path(spec.origin).parent
+    return Path(__file__).resolve().parent.parent / "profiles"
+
+
+LIBRARY_DIR = _library_dir()
+"""Folder of the named profile library (``profiles/`` in the repository)."""
 
 KINDS = ("wheel", "rail")
 _RANGE_TOL = 1e-9  # m: evaluation this far outside [y_min, y_max] is clamped, not refused

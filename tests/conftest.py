@@ -13,10 +13,11 @@ _ROOT = Path(__file__).resolve().parents[1]
 
 def _source_key() -> str:
     """Hash of the sources numba compiles: its on-disk cache does not notice a change in a
-    module that a cached function calls, so the cache folder is keyed on all of them (the
-    Makefile does the same)."""
+    module that a cached function calls, so the cache folder is keyed on all of them and on the
+    pinned versions (the Makefile does the same)."""
     h = hashlib.sha1()
-    for pattern in ("lookup/*.py", "tablegen/*.py", "tablegen/contact/*.py", "examples/*.py"):
+    for pattern in ("constraints.txt", "lookup/*.py", "tablegen/*.py", "tablegen/contact/*.py",
+                    "examples/*.py"):
         for path in sorted(_ROOT.glob(pattern)):
             h.update(path.read_bytes())
     return h.hexdigest()[:12]
