@@ -206,9 +206,9 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
     "memory", "ratios": {...}, "targets": {...}, "n", "threads"}."""
     from scipy.interpolate import RegularGridInterpolator
 
-    from tablegen.build import creep_task, pose_task
     from tablegen.check import direct_model
-    from tablegen.fastsim import fastsim_normalised, fastsim_normalised_batch
+    from tablegen.mechanics.fastsim import fastsim_normalised, fastsim_normalised_batch
+    from tablegen.table.build import creep_task, pose_task
 
     t_start = time.perf_counter()
     rng = np.random.default_rng(seed)

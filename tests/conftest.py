@@ -16,7 +16,7 @@ def _source_key() -> str:
     module that a cached function calls, so the cache folder is keyed on all of them and on the
     pinned versions (the Makefile does the same)."""
     h = hashlib.sha1()
-    for pattern in ("constraints.txt", "lookup/*.py", "tablegen/*.py", "tablegen/contact/*.py",
+    for pattern in ("constraints.txt", "lookup/*.py", "tablegen/**/*.py",
                     "examples/*.py"):
         for path in sorted(_ROOT.glob(pattern)):
             h.update(path.read_bytes())
@@ -29,9 +29,9 @@ os.environ.setdefault("NUMBA_CACHE_DIR", str(_ROOT / ".numba_cache" / _source_ke
 @pytest.fixture(scope="session")
 def quick_table(tmp_path_factory) -> Path:
     """The `tablegen build S1002 UIC60 --quick` table (zarr), built serially once per session."""
-    from tablegen.build import BuildConfig, build
-    from tablegen.grid import QUICK_CREEP, QUICK_POSE
     from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.grid import QUICK_CREEP, QUICK_POSE
 
     out = tmp_path_factory.mktemp("quick") / "S1002_UIC60.zarr"
     config = BuildConfig(wheel=load("S1002"), rail=load("UIC60"), pose=QUICK_POSE,

@@ -14,13 +14,13 @@ from click.testing import CliRunner
 import lookup
 from lookup import format as fmt
 from lookup.similarity import creep_from_coordinates
-from tablegen.build import BuildConfig, BuildError, build
 from tablegen.cli import main
-from tablegen.direct import Material, pose_contacts
-from tablegen.fastsim import fastsim_normalised
-from tablegen.grid import MM, MRAD, Axis, CreepGrid, PoseGrid
-from tablegen.placement import Placement
+from tablegen.contact.placement import Placement
+from tablegen.mechanics.direct import Material, pose_contacts
+from tablegen.mechanics.fastsim import fastsim_normalised
 from tablegen.profiles import load
+from tablegen.table.build import BuildConfig, BuildError, build
+from tablegen.table.grid import MM, MRAD, Axis, CreepGrid, PoseGrid
 
 TINY_POSE = PoseGrid(ty=Axis("ty", -8 * MM, 8 * MM, 2 * MM),
                      roll=Axis("roll", -2 * MRAD, 2 * MRAD, 2 * MRAD),
@@ -72,7 +72,7 @@ def test_kalker_group_spans_every_contact_and_holds_kalkers_coefficients(tiny_ta
     """kalker/ is uniform in ln(a/b), covers the creep axis and every valid contact's a/b (so
     the forces never clamp it), holds Kalker's c_ij at its nodes, and interpolates the pose
     table's own c_ij (exact Kalker at each contact) to 1e-5."""
-    from tablegen.kalker import creep_coefficients
+    from tablegen.mechanics.kalker import creep_coefficients
 
     arr = _arrays(tiny_table)
     x = arr["kalker/log_ab"]
@@ -163,7 +163,7 @@ def test_killed_build_is_refused_then_resumed_exactly(tiny_table, tmp_path):
     script = (
         f"import sys; sys.path.insert(0, {str(Path(__file__).parents[1])!r})\n"
         "from tests.test_build import tiny_config\n"
-        "from tablegen.build import build\n"
+        "from tablegen.table.build import build\n"
         f"build(tiny_config(), {str(out)!r}, progress=False)\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", script])
@@ -190,7 +190,7 @@ def test_resume_with_other_configuration_is_refused(tmp_path):
     work = Path(str(out) + ".work")
     work.mkdir()
     (work / "config.json").write_text('{"identity": "something else"}')
-    from tablegen.writer import TableWriter
+    from tablegen.table.writer import TableWriter
 
     TableWriter.create(out, attrs={}).close()
     with pytest.raises(BuildError, match="another configuration"):

@@ -118,9 +118,9 @@ def test_json_schema(at_nodes, tmp_path):
 @pytest.fixture(scope="module")
 def tread_table(tmp_path_factory):
     """A tiny table of tread contacts only (ty -4..-2 mm, no roll or yaw): no contact jumps."""
-    from tablegen.build import BuildConfig, build
-    from tablegen.grid import MM, QUICK_CREEP, Axis, PoseGrid
     from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.grid import MM, QUICK_CREEP, Axis, PoseGrid
 
     out = tmp_path_factory.mktemp("tread") / "tread.zarr"
     pose = PoseGrid(ty=Axis("ty", -4 * MM, -2 * MM, 0.5 * MM), roll=Axis("roll", 0.0, 0.0, 1.0),

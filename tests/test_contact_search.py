@@ -11,8 +11,14 @@ import math
 import numpy as np
 import pytest
 
-from tablegen.contact import MIN_DEPTH, ContactSearchError, PairGeometry, search, search_batch
-from tablegen.placement import PlacedPair, Placement, place
+from tablegen.contact.placement import PlacedPair, Placement, place
+from tablegen.contact.search import (
+    MIN_DEPTH,
+    ContactSearchError,
+    PairGeometry,
+    search,
+    search_batch,
+)
 from tablegen.profiles import Profile, load
 
 R0 = 0.46

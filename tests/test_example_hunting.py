@@ -22,9 +22,9 @@ _spec.loader.exec_module(wh)
 def fine_ty_table(tmp_path_factory):
     """The quick table's creep and roll/yaw grids with ty every 0.25 mm (about 2 s to build):
     the centring of the tread needs the Δr function resolved below the quick grid's 1 mm."""
-    from tablegen.build import BuildConfig, build
-    from tablegen.grid import MM, QUICK_CREEP, QUICK_POSE, Axis, PoseGrid
     from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.grid import MM, QUICK_CREEP, QUICK_POSE, Axis, PoseGrid
 
     pose = PoseGrid(ty=Axis("ty", -9 * MM, 9 * MM, 0.25 * MM), roll=QUICK_POSE.roll,
                     yaw=QUICK_POSE.yaw)

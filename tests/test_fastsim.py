@@ -1,4 +1,4 @@
-"""FASTSIM (tablegen.fastsim) and the similarity groups (lookup.similarity)."""
+"""FASTSIM (tablegen.mechanics.fastsim) and the similarity groups (lookup.similarity)."""
 
 import math
 
@@ -13,7 +13,7 @@ from lookup.similarity import (
     flexibilities,
     reduced_creepages,
 )
-from tablegen.fastsim import (
+from tablegen.mechanics.fastsim import (
     FastsimInputError,
     fastsim,
     fastsim_normalised,

@@ -1,11 +1,11 @@
-"""Hertz theory (tablegen.hertz): classical tables, closed forms, symmetries, scaling."""
+"""Hertz theory (tablegen.mechanics.hertz): classical tables, closed forms, symmetries, scaling."""
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from tablegen.hertz import (
+from tablegen.mechanics.hertz import (
     SIGMA_MAX,
     HertzInputError,
     hertz,

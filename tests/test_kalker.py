@@ -1,4 +1,4 @@
-"""Kalker's creepage coefficients (tablegen.kalker).
+"""Kalker's creepage coefficients (tablegen.mechanics.kalker).
 
 Table values: Kalker 1990, Table E.3, via tablegen/data/kalker_cij.csv (source in its header;
 c11, c22, c23 as transcribed in CONTACT's m_hertz.f90, github.com/eve70a/CONTACT, Apache-2.0).
@@ -7,7 +7,7 @@ c11, c22, c23 as transcribed in CONTACT's m_hertz.f90, github.com/eve70a/CONTACT
 import numpy as np
 import pytest
 
-from tablegen.kalker import (
+from tablegen.mechanics.kalker import (
     AB_MAX,
     AB_MIN,
     NU_NODES,

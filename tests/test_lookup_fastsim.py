@@ -1,6 +1,6 @@
 """The creep table's symmetry reconstruction equals direct FASTSIM on the mirrored inputs.
 
-A tiny creep table (stored domain ux, uy >= 0) is built in the test with tablegen.fastsim
+A tiny creep table (stored domain ux, uy >= 0) is built in the test with tablegen.mechanics.fastsim
 (coarse nx, ny: the symmetries hold for every discretisation) and queried in all eight sign
 octants at its nodes; Table.forces is also pinned to direct dimensional FASTSIM at a creep-table
 node.
@@ -13,7 +13,7 @@ import pytest
 
 from lookup import open_table
 from lookup.similarity import creep_from_coordinates, flexibilities, reduced_creepages
-from tablegen.fastsim import fastsim, fastsim_normalised, fastsim_normalised_batch
+from tablegen.mechanics.fastsim import fastsim, fastsim_normalised, fastsim_normalised_batch
 from tests.test_lookup_table import CREEP_SCALE, F32, G, pose_field, write_synthetic
 
 NX, NY = 24, 12

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lookup import OutsideTableError, open_table
-from tablegen.hertz import hertz, hertz_constants
+from tablegen.mechanics.hertz import hertz, hertz_constants
 from tests.test_lookup_table import (
     BASE,
     NSLOT,

@@ -1,7 +1,7 @@
 """lookup.open_table / Table: integrity refusals, exact multilinear interpolation, masks, policies.
 
-The tables here are synthetic, written with tablegen.writer.TableWriter, with analytic contents:
-every pose field is a trilinear function of (ty, roll, yaw), the creep table a multilinear
+The tables here are synthetic, written with tablegen.table.writer.TableWriter, with analytic
+contents: every pose field is a trilinear function of (ty, roll, yaw), the creep table a multilinear
 function of (ln a/b, sx, sy, sphi) that has the format's symmetries and the kalker/ c_ij linear
 functions of ln(a/b), so trilinear/quadrilinear/linear interpolation must reproduce them exactly
 everywhere (not only at nodes).
@@ -18,7 +18,7 @@ import pytest
 
 from lookup import OutsideTableError, TableError, open_table
 from lookup import format as fmt
-from tablegen.writer import TableExistsError, TableWriter
+from tablegen.table.writer import TableExistsError, TableWriter
 
 TY = np.array([-0.01, -0.004, 0.0, 0.003, 0.01])  # non-uniform: bisection path
 ROLL = np.array([-0.002, 0.0, 0.002])  # uniform: direct index path

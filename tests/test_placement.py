@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import brentq
 
 from tablegen import profiles as P
-from tablegen.placement import (
+from tablegen.contact.placement import (
     Placement,
     PlacementError,
     place,

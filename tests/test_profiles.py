@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from tablegen import profiles as P
 from tablegen.cli import main
-from tablegen.profile_io import ProfileFileError
+from tablegen.profiles.io import ProfileFileError
 
 MM = 1e-3
 LIB = P.LIBRARY_DIR

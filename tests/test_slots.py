@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from tablegen.slots import assign_slots, scatter_to_slots
+from tablegen.table.slots import assign_slots, scatter_to_slots
 
 MM = 1e-3
 

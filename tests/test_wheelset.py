@@ -9,13 +9,13 @@ import pytest
 from scipy.optimize import brentq
 
 from tablegen import profiles
+from tablegen.contact.placement import Placement, place
 from tablegen.contact.wheelset import (
     FLANGE_ANGLE,
     WheelsetError,
     equivalent_conicity,
     wheelset_functions,
 )
-from tablegen.placement import Placement, place
 
 Y = np.arange(-30, 31) * 0.25e-3  # ±7.5 mm
 

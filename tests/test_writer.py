@@ -1,4 +1,4 @@
-"""tablegen.writer.TableWriter: layout, manifest, completion marker, kill -9 and resume."""
+"""tablegen.table.writer.TableWriter: layout, manifest, completion marker, kill -9 and resume."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 
 from lookup import TableError, open_table
 from lookup import format as fmt
-from tablegen.writer import TableExistsError, TableWriter
+from tablegen.table.writer import TableExistsError, TableWriter
 from tests.test_lookup_table import root_attrs, write_synthetic
 
 DATA = np.arange(6 * 4 * 3, dtype=np.float64).reshape(6, 4, 3) * 0.5
@@ -25,7 +25,7 @@ CHILD = textwrap.dedent(
     """
     import os, signal, sys
     import numpy as np
-    from tablegen.writer import TableWriter
+    from tablegen.table.writer import TableWriter
     from tests.test_lookup_table import root_attrs
     path, kind = sys.argv[1], sys.argv[2]
     data = np.arange(6 * 4 * 3, dtype=np.float64).reshape(6, 4, 3) * 0.5

@@ -1,24 +1,9 @@
-"""Wheel-rail contact geometry: pair contact search, wheelset functions, conicity.
+"""Wheel-rail contact geometry: placement in the track, pair contact search, wheelset functions.
+
+``placement`` (profiles in the track frame), ``locus`` and ``search`` (contact points of one
+wheel on its rail), ``wheelset`` (rigid wheelset functions, contact jumps, the equivalent
+conicity), ``conicity`` (EN 15302 from a Δr function). Import from the modules: this package
+imports nothing, so that `tablegen.contact.placement` stays light (no numba) for the CLI.
 
 SI units throughout; frames and signs in docs/CONVENTIONS.md.
 """
-from tablegen.contact.conicity import conicity_from_delta_r, conicity_simple, kinematic_wavelength  # noqa: F401
-from tablegen.contact.locus import locus_gamma, locus_point  # noqa: F401
-from tablegen.contact.search import (  # noqa: F401
-    MAX_ROLL,
-    MAX_YAW,
-    MIN_DEPTH,
-    SAMPLE_STEP,
-    STATUS_CODES,
-    Contacts,
-    ContactSearchError,
-    PairGeometry,
-    search,
-    search_batch,
-)
-from tablegen.contact.wheelset import (  # noqa: F401
-    ContactJump,
-    WheelsetFunctions,
-    equivalent_conicity,
-    wheelset_functions,
-)

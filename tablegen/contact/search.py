@@ -38,7 +38,7 @@ import numpy as np
 from scipy.optimize import elementwise
 
 from tablegen.contact.locus import locus_gamma, locus_point
-from tablegen.placement import PlacedPair, Placement, place, rail_to_track
+from tablegen.contact.placement import PlacedPair, Placement, place, rail_to_track
 
 __all__ = ["Contacts", "PairGeometry", "ContactSearchError", "search", "search_batch",
            "STATUS_CODES", "MAX_ROLL", "MAX_YAW", "SAMPLE_STEP", "MIN_DEPTH"]
@@ -274,8 +274,8 @@ def _sample_grid(profile, step: float) -> np.ndarray:
 class PairGeometry:
     """A wheel on its rail, placed and sampled once, ready for many contact searches.
 
-    ``placement`` is a :class:`tablegen.placement.Placement` (the pair is placed with
-    :func:`tablegen.placement.place`) or an already placed :class:`PlacedPair`.
+    ``placement`` is a :class:`tablegen.contact.placement.Placement` (the pair is placed with
+    :func:`tablegen.contact.placement.place`) or an already placed :class:`PlacedPair`.
     ``sample_step`` (m) is the profile sampling step of the coarse search; ``min_depth`` (m)
     the smallest depth (prominence) of a minimum that counts as a contact of its own.
     """

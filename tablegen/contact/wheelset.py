@@ -27,8 +27,8 @@ import numpy.typing as npt
 from scipy.optimize import elementwise
 
 from tablegen.contact.conicity import conicity_from_delta_r
+from tablegen.contact.placement import Placement
 from tablegen.contact.search import MAX_ROLL, STATUS_CODES, PairGeometry
-from tablegen.placement import Placement
 
 __all__ = [
     "ContactJump",

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from lookup.kernels import share_load
-from tablegen.contact import search_batch
-from tablegen.fastsim import TABLE_NX, TABLE_NY, fastsim
-from tablegen.hertz import E_STEEL, NU_STEEL, hertz, hertz_constants
-from tablegen.kalker import creep_coefficients
-from tablegen.placement import Placement
+from tablegen.contact.placement import Placement
+from tablegen.contact.search import search_batch
+from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim
+from tablegen.mechanics.hertz import E_STEEL, NU_STEEL, hertz, hertz_constants
+from tablegen.mechanics.kalker import creep_coefficients
 from tablegen.profiles import Profile
 
 

@@ -35,9 +35,9 @@ def profiles_cmd() -> None:
 
 
 def _register() -> None:
-    from tablegen.cli_build import build_command
-    from tablegen.cli_check import bench_command, check_command, info_command, plot_command
-    from tablegen.cli_geometry import geometry_command
+    from tablegen.cli.build import build_command
+    from tablegen.cli.check import bench_command, check_command, info_command, plot_command
+    from tablegen.cli.geometry import geometry_command
 
     main.add_command(build_command)
     main.add_command(check_command)

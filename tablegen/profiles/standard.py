@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tablegen.profile_io import ProfileFileError
+from tablegen.profiles.io import ProfileFileError
 
 __all__ = ["Section", "PiecewiseCurve", "curve_from_definition"]
 

@@ -5,13 +5,13 @@ Frames (docs/CONVENTIONS.md), all SI:
 - wheel: y = S from the taping line (m), flange at y < 0, field side y > 0; z = radius increase
   r - r0 (m), positive on the flange. This is the LEFT wheel; the right one is its mirror.
 - rail: y from the head centre line (m), gauge side y < 0; z up (m), 0 at the crown; the rail
-  upright (inclination is a placement parameter, tablegen.placement).
+  upright (inclination is a placement parameter, tablegen.contact.placement).
 
 Named profiles live in ``profiles/`` (index ``profiles/library.json``, described in
 ``profiles/README.md``); ``available()`` lists them, ``load(name)`` finds them
 case-insensitively, ``load(path)`` reads a user's file: ``.json`` analytic definition
-(tablegen.standard_profiles), ``.prw``/``.prr`` SIMPACK or any other extension as plain text
-``y z`` in mm (tablegen.profile_io). Point files are smoothed by a cubic smoothing spline.
+(tablegen.profiles.standard), ``.prw``/``.prr`` SIMPACK or any other extension as plain text
+``y z`` in mm (tablegen.profiles.io). Point files are smoothed by a cubic smoothing spline.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, PPoly
 from scipy.optimize import brentq
 
-from tablegen.profile_io import (
+from tablegen.profiles.io import (
     DEFAULT_SIGMA,
     ProfileError,
     ProfileFileError,
@@ -39,7 +39,7 @@ from tablegen.profile_io import (
     fit_spline,
     read_points,
 )
-from tablegen.standard_profiles import curve_from_definition
+from tablegen.profiles.standard import curve_from_definition
 
 __all__ = ["Profile", "ProfileError", "ProfileFileError", "ProfileRangeError",
            "UnknownProfileError", "load", "available", "LIBRARY_DIR"]
@@ -50,7 +50,7 @@ def _library_dir() -> Path:
     spec = importlib.util.find_spec("tablegen.library")
     if spec is not None and spec.origin is not None:
         return Path(spec.origin).parent
-    return Path(__file__).resolve().parent.parent / "profiles"
+    return Path(__file__).resolve().parents[2] / "profiles"
 
 
 LIBRARY_DIR = _library_dir()
@@ -335,7 +335,7 @@ def load(name_or_path: str | os.PathLike, kind: str | None = None,
 
     Point files: ``options`` (the same keys as a library entry, lengths in mm): ``sigma``
     (smoothing: noise level normal to the surface, mm, default 0.005; see
-    tablegen.profile_io.fit_spline), ``y_scale``, ``z_scale``
+    tablegen.profiles.io.fit_spline), ``y_scale``, ``z_scale``
     (+-1 flips of the file's y / z), ``y_range`` ((min, max) mm kept, after the flips),
     ``pre_inclination`` (rails: tan of the cant the file is stored at, undone),
     ``rail_origin`` (rails: "faces" (default), "crown" or "file": how the head centre line

@@ -1,4 +1,5 @@
-"""Accuracy check of a table: the table path (`lookup`) against the direct path (`tablegen.direct`).
+"""Accuracy check of a table: the table path (`lookup`) against the direct path
+(`tablegen.mechanics.direct`).
 
 On random samples the builder never saw (continuous uniform draws, so almost surely no grid
 node), the runtime interpolation is compared with the same contact search, Hertz, Kalker and
@@ -6,7 +7,7 @@ FASTSIM the builder ran. The direct path is rebuilt from the table's own attribu
 (by name, their SHA-256 must match the table's), placement, material, ``max_contacts`` and the
 FASTSIM discretisation (scheme, nx, ny). The direct FASTSIM therefore has the table's
 discretisation, and the check measures the *interpolation* error of the table only, not the
-FASTSIM discretisation error (see ``python -m tablegen.fastsim`` for that).
+FASTSIM discretisation error (see ``python -m tablegen.mechanics.fastsim`` for that).
 
 Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
 
@@ -23,7 +24,7 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
 3. ``end_to_end`` — random pose, wheel load N ~ U(20, 150) kN, friction mu ~ U(0.1, 0.6),
    creepages xi, eta log-uniform in magnitude over 1e-5 .. 2e-2 and spin phi over
    1e-3 .. 3 1/m with random signs (linear regime to full sliding), the same for each contact of
-   the pose: `lookup.Table.forces` vs `tablegen.direct.contact_forces`. Error per contact:
+   the pose: `lookup.Table.forces` vs `tablegen.mechanics.direct.contact_forces`. Error per contact:
    |(dFx, dFy)| / (mu N_k), N_k the larger of the two paths' loads of that contact; a loaded
    contact present in one path only counts with its whole force (``unmatched``).
    ``force_wheel``: the same |(dFx, dFy)| over mu N (N the wheel load: what a light contact's
@@ -77,9 +78,9 @@ from typing import Any
 import numpy as np
 
 from lookup import Table, open_table
-from tablegen.direct import Material, contact_forces, pose_contacts
-from tablegen.fastsim import fastsim_normalised_batch
-from tablegen.placement import Placement
+from tablegen.contact.placement import Placement
+from tablegen.mechanics.direct import Material, contact_forces, pose_contacts
+from tablegen.mechanics.fastsim import fastsim_normalised_batch
 from tablegen.profiles import Profile, load
 
 __all__ = [
@@ -192,7 +193,7 @@ def direct_model(table: Table) -> DirectModel:
                         max_contacts=int(a.get("max_contacts", table.nslot)))
     if model.bound != "parabolic" and "bound" not in model.fastsim_options():
         raise CheckError(f"table {table.path} uses the FASTSIM traction bound {model.bound!r}; "
-                         "tablegen.direct.contact_forces cannot reproduce it")
+                         "tablegen.mechanics.direct.contact_forces cannot reproduce it")
     return model
 
 

@@ -25,16 +25,16 @@ import numpy as np
 from lookup import format as fmt
 from lookup.similarity import creep_from_coordinates
 from tablegen import __version__
-from tablegen.direct import Material, pose_contacts
+from tablegen.contact.placement import Placement
 from tablegen.extras import require
-from tablegen.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_batch
-from tablegen.grid import CreepGrid, GridError, PoseGrid
-from tablegen.kalker import coefficient_table
-from tablegen.output import BuildError, check_output, work_dir
-from tablegen.placement import Placement
+from tablegen.mechanics.direct import Material, pose_contacts
+from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_batch
+from tablegen.mechanics.kalker import coefficient_table
 from tablegen.profiles import Profile
-from tablegen.slots import assign_slots, scatter_to_slots
-from tablegen.writer import TableWriter
+from tablegen.table.grid import CreepGrid, GridError, PoseGrid
+from tablegen.table.output import BuildError, check_output, work_dir
+from tablegen.table.slots import assign_slots, scatter_to_slots
+from tablegen.table.writer import TableWriter
 
 SIGN_CONVENTION = (
     "Forces and moments are exerted by the rail on the wheel, in the contact frame (x rolling "
@@ -136,8 +136,8 @@ def pose_task(wheel: Profile, rail: Profile, placement: Placement, material: Mat
 def wheelset_task(wheel: Profile, rail: Profile, placement: Placement, y: np.ndarray,
                   amplitudes: np.ndarray) -> dict[str, np.ndarray]:
     """Rigid wheelset functions on y and the equivalent conicity on the amplitudes."""
-    from tablegen.contact import conicity_from_delta_r, wheelset_functions
-    from tablegen.contact.conicity import max_amplitude
+    from tablegen.contact.conicity import conicity_from_delta_r, max_amplitude
+    from tablegen.contact.wheelset import wheelset_functions
 
     wf = wheelset_functions(wheel, rail, y, placement=placement)
     out = {k: np.asarray(getattr(wf, k), dtype=float)
@@ -296,7 +296,7 @@ def creep_cache_path(config: BuildConfig, folder: Path) -> Path:
                                    "bound": config.bound, "nx": config.nx, "ny": config.ny},
                                   sort_keys=True).encode())
     from lookup import similarity
-    from tablegen import fastsim
+    from tablegen.mechanics import fastsim
 
     for module in (fastsim, similarity):
         h.update(Path(module.__file__).read_bytes())

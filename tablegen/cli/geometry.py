@@ -12,7 +12,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from tablegen.cli_build import make_placement, placement_options
+from tablegen.cli.build import make_placement, placement_options
 
 __all__ = ["geometry_command"]
 
@@ -97,8 +97,8 @@ def geometry_command(
     Lengths are in mm on the command line (gauge at 14 mm below the rail top).
     """
     from tablegen.contact.conicity import ConicityError, conicity_from_delta_r, conicity_simple
+    from tablegen.contact.placement import PlacementError
     from tablegen.contact.wheelset import WheelsetError, wheelset_functions
-    from tablegen.placement import PlacementError
     from tablegen.profiles import ProfileError, load
 
     if amplitude > y_max - 0.5:

@@ -13,7 +13,7 @@ Life cycle of a table::
 Until `finalize` has written ``complete = True`` the table is refused by `lookup.open_table`.
 The writer keeps no record of which parts were written: `resume` only reopens an incomplete
 table, and the caller rewrites whatever it needs (after a kill, unflushed HDF5 data, even whole
-arrays, may be missing). The builder (`tablegen.build`) keeps its finished tasks in
+arrays, may be missing). The builder (`tablegen.table.build`) keeps its finished tasks in
 ``<table>.work/`` and writes every array on assembly.
 """
 

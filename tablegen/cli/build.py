@@ -1,4 +1,4 @@
-"""`tablegen build WHEEL RAIL`: the click layer over :func:`tablegen.build.build`."""
+"""`tablegen build WHEEL RAIL`: the click layer over :func:`tablegen.table.build.build`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from tablegen.grid import (
+from tablegen.table.grid import (
     DEFAULT_CREEP,
     DEFAULT_POSE,
     MM,
@@ -51,7 +51,7 @@ def placement_options(f):
 
 
 def make_placement(inclination: str, gauge: float, flange_back: float, r0: float):
-    from tablegen.placement import Placement
+    from tablegen.contact.placement import Placement
 
     return Placement(gauge=gauge * MM, flange_back=flange_back * MM,
                      inclination=parse_inclination(inclination), r0=r0 * MM)
@@ -85,8 +85,8 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
     Lengths are in mm and angles in mrad on the command line; the table is in SI.
     """
     from lookup.format import is_complete
-    from tablegen.output import BuildError, check_output
     from tablegen.profiles import ProfileError, load
+    from tablegen.table.output import BuildError, check_output
 
     # Everything that can be refused is checked before the builder (and numba) is imported.
     try:
@@ -109,7 +109,7 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
     except (ProfileError, GridError, BuildError) as exc:
         raise click.ClickException(str(exc)) from None
 
-    from tablegen.build import BuildConfig, build
+    from tablegen.table.build import BuildConfig, build
 
     try:
         config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,

@@ -99,9 +99,9 @@ def bench_command(table, queries, json_path):
 
 
 def _quick_table(tmp: Path, wanted: Path | None) -> Path:
-    from tablegen.build import BuildConfig, build
-    from tablegen.grid import QUICK_CREEP, QUICK_POSE
     from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.grid import QUICK_CREEP, QUICK_POSE
 
     why = "no table given" if wanted is None else f"{wanted} does not exist"
     out = tmp / "S1002_UIC60_quick.zarr"
