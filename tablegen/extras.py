@@ -9,10 +9,12 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
+from tablegen.errors import TablegenError
+
 __all__ = ["MissingExtraError", "require"]
 
 
-class MissingExtraError(ModuleNotFoundError):
+class MissingExtraError(TablegenError, ModuleNotFoundError):
     """An optional dependency that is not installed; the message names the extra."""
 
 

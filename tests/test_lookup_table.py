@@ -18,7 +18,8 @@ import pytest
 
 from lookup import OutsideTableError, TableError, open_table
 from lookup import format as fmt
-from tablegen.table.writer import TableExistsError, TableWriter
+from tablegen.table.output import TableExistsError
+from tablegen.table.writer import TableWriter
 
 TY = np.array([-0.01, -0.004, 0.0, 0.003, 0.01])  # non-uniform: bisection path
 ROLL = np.array([-0.002, 0.0, 0.002])  # uniform: direct index path

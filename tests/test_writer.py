@@ -1,4 +1,4 @@
-"""tablegen.table.writer.TableWriter: layout, manifest, completion marker, kill -9 and resume."""
+"""tablegen.table.writer.TableWriter: layout, manifest, completion marker, kill -9 and rewrite."""
 
 from __future__ import annotations
 
@@ -13,14 +13,16 @@ import pytest
 
 from lookup import TableError, open_table
 from lookup import format as fmt
-from tablegen.table.writer import TableExistsError, TableWriter
+from tablegen.table.output import TableExistsError
+from tablegen.table.writer import TableWriter
 from tests.test_lookup_table import root_attrs, write_synthetic
 
 DATA = np.arange(6 * 4 * 3, dtype=np.float64).reshape(6, 4, 3) * 0.5
 
 # A child process writes two of the three chunks of an array and part of the third, then is
-# killed (SIGKILL, no cleanup, nothing flushed). The writer keeps no progress record: the parent
-# resumes and rewrites every chunk, as the builder does when it assembles its finished tasks.
+# killed (SIGKILL, no cleanup, nothing flushed). The writer keeps no progress record and does
+# not reopen a table: the parent writes the table anew (force), as the builder does when it
+# assembles its finished tasks.
 CHILD = textwrap.dedent(
     """
     import os, signal, sys
@@ -60,7 +62,8 @@ def _stored(path, kind):
 
 
 @pytest.mark.parametrize("kind,suffix", [("zarr", ".zarr"), ("hdf5", ".h5")])
-def test_killed_writer_resumes_to_the_uninterrupted_table(tmp_path, kind, suffix):
+def test_killed_writer_leaves_a_refused_table_rewritten_to_the_uninterrupted_one(tmp_path, kind,
+                                                                               suffix):
     path = tmp_path / f"k{suffix}"
     proc = subprocess.run([sys.executable, "-c", CHILD, str(path), kind],
                           cwd=Path(__file__).parent.parent, capture_output=True, text=True)
@@ -74,7 +77,9 @@ def test_killed_writer_resumes_to_the_uninterrupted_table(tmp_path, kind, suffix
         assert np.all(killed[4] == -1.0) and np.all(np.isnan(killed[5]))
     else:  # HDF5 data not flushed before the kill may be lost, the whole array included
         assert killed is None or not np.array_equal(killed, DATA)
-    _finish(TableWriter.resume(path))
+    with pytest.raises(TableExistsError, match="an incomplete table exists"):
+        TableWriter.create(path, fmt=kind, attrs=root_attrs())
+    _finish(TableWriter.create(path, fmt=kind, attrs=root_attrs(), force=True))
     ref = tmp_path / f"ref{suffix}"
     _finish(TableWriter.create(ref, fmt=kind, attrs=root_attrs()))
     got, want = fmt.read_root_attrs(path), fmt.read_root_attrs(ref)
@@ -83,8 +88,8 @@ def test_killed_writer_resumes_to_the_uninterrupted_table(tmp_path, kind, suffix
     assert got["manifest"]["pose/x"]["sha256"] == fmt.array_sha256(DATA)
     np.testing.assert_array_equal(_stored(path, kind), DATA)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, ref.name])
-    with pytest.raises(TableError, match="complete; nothing to resume"):
-        TableWriter.resume(path)
+    with pytest.raises(TableError, match="a complete table exists"):
+        TableWriter.create(path, fmt=kind, attrs=root_attrs())
 
 
 def test_manifest_and_units_cover_every_array(tmp_path):
@@ -120,8 +125,6 @@ def test_require_array_is_idempotent_and_checks_the_grid(tmp_path):
     w = TableWriter.create(path, attrs=root_attrs())
     w.require_array("pose/x", (4,), "f8", (2,), ("ty",), "m", "x")
     w.write("pose/x", (slice(0, 2),), [1.0, 2.0])
-    w.close()
-    w = TableWriter.resume(path)
     w.require_array("pose/x", (4,), "f8", (2,), ("ty",), "m", "x")
     with pytest.raises(TableError, match="exists with shape"):
         w.require_array("pose/x", (5,), "f8", (2,), ("ty",), "m", "x")

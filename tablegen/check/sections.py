@@ -79,6 +79,7 @@ import numpy as np
 
 from lookup import Table, open_table
 from tablegen.contact.placement import Placement
+from tablegen.errors import TablegenError
 from tablegen.mechanics.direct import Material, contact_forces, pose_contacts
 from tablegen.mechanics.fastsim import fastsim_normalised_batch
 from tablegen.profiles import Profile, load
@@ -127,7 +128,7 @@ SPIN_RANGE = (1e-3, 3.0)  # |phi|, 1/m
 NWORST = 10
 
 
-class CheckError(ValueError):
+class CheckError(TablegenError, ValueError):
     """The check cannot reproduce the table's direct path (profile changed, no samples...)."""
 
 

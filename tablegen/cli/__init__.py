@@ -6,14 +6,17 @@ from tablegen import __version__
 
 
 class _Group(click.Group):
-    """Turns a missing optional dependency into a one-line message (exit code 1)."""
+    """Turns every tablegen error (`tablegen.errors.TablegenError`: bad input, a missing
+    optional dependency, a build that cannot start...) and every table error of the runtime
+    (`lookup.format.TableError`) into a one-line message and exit code 1, no traceback."""
 
     def invoke(self, ctx: click.Context):
-        from tablegen.extras import MissingExtraError
+        from lookup.format import TableError
+        from tablegen.errors import TablegenError
 
         try:
             return super().invoke(ctx)
-        except MissingExtraError as exc:
+        except (TablegenError, TableError) as exc:
             raise click.ClickException(str(exc)) from None
 
 

@@ -10,14 +10,12 @@ import click
 from tablegen.table.grid import (
     DEFAULT_CREEP,
     DEFAULT_POSE,
-    MM,
-    MRAD,
     QUICK_CREEP,
     QUICK_POSE,
-    GridError,
     PoseGrid,
     parse_range,
 )
+from tablegen.units import MM, MRAD
 
 
 def parse_inclination(text: str) -> float:
@@ -84,38 +82,33 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
 
     Lengths are in mm and angles in mrad on the command line; the table is in SI.
     """
-    from lookup.format import is_complete
-    from tablegen.profiles import ProfileError, load
-    from tablegen.table.output import BuildError, check_output
+    from tablegen.profiles import load
+    from tablegen.table.output import NothingToResume, check_output
 
-    # Everything that can be refused is checked before the builder (and numba) is imported.
+    # Everything that can be refused is checked before the builder (and numba) is imported;
+    # the errors (tablegen.errors.TablegenError) become one-line messages in tablegen.cli.
+    base = QUICK_POSE if quick else DEFAULT_POSE
+    pose = PoseGrid(
+        ty=parse_range(ty, "ty", MM) if ty else base.ty,
+        roll=parse_range(roll, "roll", MRAD) if roll else base.roll,
+        yaw=parse_range(yaw, "yaw", MRAD) if yaw else base.yaw,
+    )
+    w = load(wheel, kind="wheel")
+    r = load(rail, kind="rail")
+    placement = make_placement(inclination, gauge, flange_back, r0)
+    if out is None:
+        ext = ".zarr" if fmt_name == "zarr" else ".h5"
+        out = Path("tables") / f"{w.name}_{r.name}{ext}"
     try:
-        base = QUICK_POSE if quick else DEFAULT_POSE
-        pose = PoseGrid(
-            ty=parse_range(ty, "ty", MM) if ty else base.ty,
-            roll=parse_range(roll, "roll", MRAD) if roll else base.roll,
-            yaw=parse_range(yaw, "yaw", MRAD) if yaw else base.yaw,
-        )
-        w = load(wheel, kind="wheel")
-        r = load(rail, kind="rail")
-        placement = make_placement(inclination, gauge, flange_back, r0)
-        if out is None:
-            ext = ".zarr" if fmt_name == "zarr" else ".h5"
-            out = Path("tables") / f"{w.name}_{r.name}{ext}"
-        if resume and not force and Path(out).exists() and is_complete(out):
-            click.echo(f"{out} is complete: nothing to resume (--force rebuilds it)")
-            return
         check_output(Path(out), resume, force)
-    except (ProfileError, GridError, BuildError) as exc:
-        raise click.ClickException(str(exc)) from None
+    except NothingToResume as exc:  # `make demo` run twice: done, not an error
+        click.echo(str(exc))
+        return
 
     from tablegen.table.build import BuildConfig, build
 
-    try:
-        config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
-                             creep=QUICK_CREEP if quick else DEFAULT_CREEP)
-        summary = build(config, out, fmt_name=fmt_name, workers=workers or os.cpu_count() or 1,
-                        scheduler=scheduler, resume=resume, force=force, progress=not no_progress)
-    except (ProfileError, GridError, BuildError) as exc:
-        raise click.ClickException(str(exc)) from None
+    config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
+                         creep=QUICK_CREEP if quick else DEFAULT_CREEP)
+    summary = build(config, out, fmt_name=fmt_name, workers=workers or os.cpu_count() or 1,
+                    scheduler=scheduler, resume=resume, force=force, progress=not no_progress)
     click.echo(summary.text())

@@ -47,14 +47,11 @@ def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path,
     Errors are in % of mu N (creep forces), mm / mrad (geometry). The direct FASTSIM runs at
     the table's own discretisation, so the numbers are interpolation errors of the table.
     """
-    from tablegen.check import CheckError, check_table, failures, report, write_json
+    from tablegen.check import check_table, failures, report, write_json
 
     t = _open(table)
-    try:
-        result = check_table(t, samples=samples, seed=seed, end_to_end_samples=end_to_end_samples,
-                             at_nodes=at_nodes, progress=not no_progress)
-    except CheckError as exc:
-        raise click.ClickException(str(exc)) from None
+    result = check_table(t, samples=samples, seed=seed, end_to_end_samples=end_to_end_samples,
+                         at_nodes=at_nodes, progress=not no_progress)
     click.echo(report(result))
     if json_path is not None:
         write_json(result, json_path)

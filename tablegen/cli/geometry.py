@@ -13,10 +13,9 @@ import click
 import numpy as np
 
 from tablegen.cli.build import make_placement, placement_options
+from tablegen.units import MM
 
 __all__ = ["geometry_command"]
-
-MM = 1e-3
 
 _CSV_COLUMNS = (  # (header, field, scale to the file unit)
     ("y_mm", "y", 1e3),
@@ -96,29 +95,24 @@ def geometry_command(
 
     Lengths are in mm on the command line (gauge at 14 mm below the rail top).
     """
-    from tablegen.contact.conicity import ConicityError, conicity_from_delta_r, conicity_simple
-    from tablegen.contact.placement import PlacementError
-    from tablegen.contact.wheelset import WheelsetError, wheelset_functions
-    from tablegen.profiles import ProfileError, load
+    from tablegen.contact.conicity import conicity_simple
+    from tablegen.contact.wheelset import wheelset_functions
+    from tablegen.profiles import load
 
     if amplitude > y_max - 0.5:
         raise click.BadParameter(
             f"amplitude {amplitude} mm needs --y-max above {amplitude + 0.5} mm",
             param_hint="--amplitude",
         )
-    try:
-        w = load(wheel, kind="wheel")
-        r = load(rail, kind="rail")
-        placement = make_placement(inclination, gauge, flange_back, r0)
-        n = int(round(y_max / step))
-        y = step * MM * np.arange(-n, n + 1)
-        wf = wheelset_functions(w, r, y, placement=placement, include_jumps=True)
-        e0 = 0.5 * float(np.interp(0.0, wf.y, wf.y_contact_left - wf.y_contact_right))
-        amp = np.array([amplitude * MM])
-        tan_ge = conicity_from_delta_r(wf.y, wf.delta_r, amp, r0=placement.r0, e0=e0)[0]
-        secant = conicity_simple(wf.y, wf.delta_r, amp)[0]
-    except (ProfileError, PlacementError, WheelsetError, ConicityError) as exc:
-        raise click.ClickException(str(exc)) from None
+    w = load(wheel, kind="wheel")
+    r = load(rail, kind="rail")
+    placement = make_placement(inclination, gauge, flange_back, r0)
+    n = int(round(y_max / step))
+    y = step * MM * np.arange(-n, n + 1)
+    wf = wheelset_functions(w, r, y, placement=placement, include_jumps=True)
+    amp = np.array([amplitude * MM])
+    tan_ge = wf.equivalent_conicity(amp)[0]
+    secant = conicity_simple(wf.y, wf.delta_r, amp)[0]
     title = (
         f"{w.name} on {r.name} {inclination}, gauge {gauge:g} mm, flange-back {flange_back:g} mm"
     )

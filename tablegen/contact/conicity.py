@@ -29,6 +29,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import brentq
 
+from tablegen.errors import TablegenError
+
 __all__ = [
     "ConicityError",
     "conicity_from_delta_r",
@@ -45,7 +47,7 @@ _THETA = 0.5 * np.pi * (_X[: _N_QUAD // 2] + 1.0)
 _WEIGHT = 0.5 * np.pi * _W[: _N_QUAD // 2]
 
 
-class ConicityError(ValueError):
+class ConicityError(TablegenError, ValueError):
     """A Δr function or an amplitude for which the kinematic motion is not defined."""
 
 

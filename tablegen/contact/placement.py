@@ -26,13 +26,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq, minimize_scalar
 
+from tablegen.errors import TablegenError
 from tablegen.profiles import Profile
 
 __all__ = ["Placement", "PlacedPair", "PlacementError", "place", "rail_to_track",
            "track_to_rail", "wheel_to_track"]
 
 
-class PlacementError(ValueError):
+class PlacementError(TablegenError, ValueError):
     """Placement parameters or profiles that cannot be placed as asked."""
 
 

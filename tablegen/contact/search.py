@@ -39,6 +39,7 @@ from scipy.optimize import elementwise
 
 from tablegen.contact.locus import locus_gamma, locus_point
 from tablegen.contact.placement import PlacedPair, Placement, place, rail_to_track
+from tablegen.errors import TablegenError
 
 __all__ = ["Contacts", "PairGeometry", "ContactSearchError", "search", "search_batch",
            "STATUS_CODES", "MAX_ROLL", "MAX_YAW", "SAMPLE_STEP", "MIN_DEPTH"]
@@ -68,7 +69,7 @@ _PLATEAU_TOL = 1e-13  # m: sampled gaps this close are one flat run (rounding is
 _FOLD_SLOPE = 1e3  # the rail is cut where |dZ/dY| exceeds this in the track frame
 
 
-class ContactSearchError(ValueError):
+class ContactSearchError(TablegenError, ValueError):
     """A contact search was asked with invalid input (the message names the value)."""
 
 

@@ -29,6 +29,7 @@ from scipy.optimize import elementwise
 from tablegen.contact.conicity import conicity_from_delta_r
 from tablegen.contact.placement import Placement
 from tablegen.contact.search import MAX_ROLL, STATUS_CODES, PairGeometry
+from tablegen.errors import TablegenError
 
 __all__ = [
     "ContactJump",
@@ -48,7 +49,7 @@ _ROLL_BRACKET = 0.02  # rad, first roll bracket; widened to MAX_ROLL if needed
 _SIDES = ("left", "right")
 
 
-class WheelsetError(ValueError):
+class WheelsetError(TablegenError, ValueError):
     """Input for which the rigid-wheelset functions cannot be computed (the message says why)."""
 
 
@@ -141,6 +142,14 @@ class WheelsetFunctions:
         if self.flange_left is None or self.flange_right is None:
             return None
         return 0.5 * (self.flange_left - self.flange_right)
+
+    def equivalent_conicity(self, amplitudes: npt.ArrayLike) -> np.ndarray:
+        """EN 15302 equivalent conicity tan γe (-) of this Δr function at the amplitudes ŷ (m):
+        :func:`tablegen.contact.conicity.conicity_from_delta_r` (which needs neither r0 nor
+        the contact distance e0: they cancel). The one place the wheelset's conicity is
+        computed: the table's ``wheelset/conicity``, `tablegen geometry` and
+        :func:`equivalent_conicity` all come here."""
+        return conicity_from_delta_r(self.y, self.delta_r, amplitudes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -479,9 +488,8 @@ def equivalent_conicity(
     """EN 15302 equivalent conicity tan γe (-) of the wheelset at the amplitudes ŷ (m).
 
     The Δr function of :func:`wheelset_functions` (yaw 0) on a grid of spacing ``y_step`` (m)
-    over ±(max ŷ + 1 mm), with every contact jump resolved to its bracket, fed to
-    :func:`tablegen.contact.conicity.conicity_from_delta_r` with the placement's r0 and e0 =
-    half the distance between the contact points of the centred wheelset.
+    over ±(max ŷ + 1 mm), with every contact jump resolved to its bracket
+    (:meth:`WheelsetFunctions.equivalent_conicity`).
     """
     amps = np.asarray(amplitudes, dtype=float)
     if amps.size == 0 or not np.all(np.isfinite(amps) & (amps > 0.0)):
@@ -493,5 +501,4 @@ def equivalent_conicity(
     wf = wheelset_functions(
         wheel, rail, y_step * np.arange(-n, n + 1), placement=placement, include_jumps=True
     )
-    e0 = 0.5 * float(np.interp(0.0, wf.y, wf.y_contact_left - wf.y_contact_right))
-    return conicity_from_delta_r(wf.y, wf.delta_r, amps, r0=placement.r0, e0=e0)
+    return wf.equivalent_conicity(amps)

@@ -68,6 +68,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lookup.similarity import hertz_reduced_creepages
+from tablegen.errors import TablegenError
 
 __all__ = [
     "FastsimInputError",
@@ -87,7 +88,7 @@ Scheme = Literal["midpoint", "kalker"]
 Bound = Literal["parabolic", "elliptic"]
 
 
-class FastsimInputError(ValueError):
+class FastsimInputError(TablegenError, ValueError):
     """Invalid FASTSIM input (NaN creepage, non-positive load/size/friction, bad option)."""
 
 

@@ -33,6 +33,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.special import elliprd, elliprf
 
+from tablegen.errors import TablegenError
+
 __all__ = [
     "HertzInputError",
     "HertzContact",
@@ -53,7 +55,7 @@ NU_STEEL = 0.28
 _TAU_MIN = np.log(1e-7)  # ln(b/a) of the most slender ellipse handled
 
 
-class HertzInputError(ValueError):
+class HertzInputError(TablegenError, ValueError):
     """Invalid input to the Hertz functions (non-positive or non-finite curvature, load, ...)."""
 
 

@@ -39,6 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import PchipInterpolator
 
+from tablegen.errors import TablegenError
+
 __all__ = [
     "KalkerRangeError",
     "CreepCoefficients",
@@ -63,7 +65,7 @@ KALKER_NODES = 1025
 ln(a/b) in [-3.4, 3.4] (the error falls as the square of the step)"""
 
 
-class KalkerRangeError(ValueError):
+class KalkerRangeError(TablegenError, ValueError):
     """Ellipse ratio or Poisson's ratio outside what the coefficient table supports."""
 
 

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import BSpline, UnivariateSpline
 
+from tablegen.errors import TablegenError
+
 __all__ = ["ProfileError", "ProfileFileError", "PointData", "read_points", "check_points",
            "fit_spline", "MIN_POINTS", "DEFAULT_SIGMA"]
 
@@ -38,7 +40,7 @@ DEFAULT_SIGMA = 5e-6
 """Default smoothing of point files: the measurement noise, normal to the surface (m)."""
 
 
-class ProfileError(ValueError):
+class ProfileError(TablegenError, ValueError):
     """A profile cannot be built or evaluated as asked."""
 
 

@@ -40,6 +40,7 @@ from tablegen.profiles.io import (
     read_points,
 )
 from tablegen.profiles.standard import curve_from_definition
+from tablegen.units import MM
 
 __all__ = ["Profile", "ProfileError", "ProfileFileError", "ProfileRangeError",
            "UnknownProfileError", "load", "available", "LIBRARY_DIR"]
@@ -57,6 +58,9 @@ LIBRARY_DIR = _library_dir()
 """Folder of the named profile library (``profiles/`` in the repository)."""
 
 KINDS = ("wheel", "rail")
+FLANGE_BACK_OFFSET = 0.070
+"""m: the flange back face of a standard wheel profile is 70 mm from its taping line (S1002,
+EN 13715), the default ``y_flange_back = -FLANGE_BACK_OFFSET`` of a wheel point file."""
 _RANGE_TOL = 1e-9  # m: evaluation this far outside [y_min, y_max] is clamped, not refused
 
 
@@ -287,7 +291,7 @@ def _file_profile(path: Path, name: str, kind: str | None, fmt: str | None,
         z = z - z0
     resid = (z - spl(y)) / np.sqrt(1.0 + spl(y, 1) ** 2)
     y_fb = opts.get("y_flange_back")
-    y_fb = (-0.070 if y_fb is None else 1e-3 * float(y_fb)) if kind == "wheel" else None
+    y_fb = (-FLANGE_BACK_OFFSET if y_fb is None else MM * float(y_fb)) if kind == "wheel" else None
     return Profile(name=name, kind=kind, source=p, sha256=_sha256(path), y_min=float(y[0]),
                    y_max=float(y[-1]), y_flange_back=y_fb,
                    breakpoints=np.unique(spl.t[spl.k:-spl.k]),

@@ -23,10 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from tablegen.profiles.io import ProfileFileError
+from tablegen.units import MM
 
 __all__ = ["Section", "PiecewiseCurve", "curve_from_definition"]
-
-_MM = 1e-3
 
 
 @dataclass(frozen=True)
@@ -76,7 +75,7 @@ class PiecewiseCurve:
         self.joints = np.array([s.y_from for s in self.sections] + [self.sections[-1].y_to])
 
     def __call__(self, y: np.ndarray, nu: int = 0) -> np.ndarray:
-        y_mm = np.asarray(y, dtype=float) / _MM
+        y_mm = np.asarray(y, dtype=float) / MM
         idx = np.clip(np.searchsorted(self.joints, y_mm, side="right") - 1,
                       0, len(self.sections) - 1)
         out = np.empty_like(y_mm)
@@ -84,7 +83,7 @@ class PiecewiseCurve:
             m = idx == i
             if np.any(m):
                 out[m] = sec.evaluate(y_mm[m], nu)
-        return out * _MM ** (1 - nu)
+        return out * MM ** (1 - nu)
 
 
 def _poly(y_from: float, y_to: float, coef: list[float]) -> Section:

@@ -3,8 +3,9 @@
 The work is cut into independent tasks (one pose task per (roll, yaw) line over all ty, one creep
 task per ellipse ratio, one wheelset task). Each finished task is saved atomically in a work folder
 beside the table (``<table>.work/``), so a killed build resumes with ``resume=True`` and redoes
-only what is missing. The table itself is created at the start *without* its completion marker
-(lookup refuses it) and is filled and marked complete only when every task is done. Tasks run
+only what is missing. An incomplete table (no completion marker: lookup refuses it) marks the
+output at the start; when every task is done the table is written anew from the work folder and
+marked complete. The rule for an existing output is `tablegen.table.output.check_output`. Tasks run
 serially, in a local process pool, or on a dask.distributed cluster; the result is identical.
 """
 
@@ -17,14 +18,12 @@ import shutil
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 
 from lookup import format as fmt
 from lookup.similarity import creep_from_coordinates
-from tablegen import __version__
 from tablegen.contact.placement import Placement
 from tablegen.extras import require
 from tablegen.mechanics.direct import Material, pose_contacts
@@ -136,7 +135,7 @@ def pose_task(wheel: Profile, rail: Profile, placement: Placement, material: Mat
 def wheelset_task(wheel: Profile, rail: Profile, placement: Placement, y: np.ndarray,
                   amplitudes: np.ndarray) -> dict[str, np.ndarray]:
     """Rigid wheelset functions on y and the equivalent conicity on the amplitudes."""
-    from tablegen.contact.conicity import conicity_from_delta_r, max_amplitude
+    from tablegen.contact.conicity import max_amplitude
     from tablegen.contact.wheelset import wheelset_functions
 
     wf = wheelset_functions(wheel, rail, y, placement=placement)
@@ -144,14 +143,8 @@ def wheelset_task(wheel: Profile, rail: Profile, placement: Placement, y: np.nda
            for k in ("delta_r", "gamma_left", "gamma_right", "roll", "z")}
     amplitudes = amplitudes[amplitudes <= max_amplitude(y, out["delta_r"])]
     out["amplitude"] = amplitudes
-    out["conicity"] = conicity_from_delta_r(y, out["delta_r"], amplitudes, r0=placement.r0,
-                                            e0=_half_contact_distance(placement))
+    out["conicity"] = wf.equivalent_conicity(amplitudes)
     return out
-
-
-def _half_contact_distance(placement: Placement) -> float:
-    """e0: half the lateral distance of the nominal contact points (taping lines), m."""
-    return placement.flange_back / 2 + 0.070
 
 
 # --------------------------------------------------------------------------- execution
@@ -242,8 +235,7 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", w
     check_output(out, resume, force)
     _check_resources(config, out)
 
-    if out.exists() and not resume:
-        _remove(out)
+    if not resume:
         shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True, exist_ok=True)
     ident_file = work / "config.json"
@@ -256,8 +248,10 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", w
         ident_file.write_text(json.dumps({"identity": ident, **config.describe()}, indent=1))
 
     attrs = _attributes(config, ident)
-    if not out.exists():
-        TableWriter.create(out, fmt=fmt_name, attrs=attrs, force=False).close()
+    if resume and out.exists():
+        fmt_name = fmt.storage_format(out)  # a resume finishes the table in its own format
+    else:  # an incomplete table at `out` from now on: the build has started
+        TableWriter.create(out, fmt=fmt_name, attrs=attrs, force=force).close()
 
     tasks = _tasks(config)
     cache = creep_cache_path(config, out.parent)
@@ -276,7 +270,7 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", w
         bar.update(cost[key])
     bar.close()
 
-    stats = _assemble(config, out, work, attrs)
+    stats = _assemble(config, out, fmt_name, work, attrs)
     _store_creep(cache, config, work)
     shutil.rmtree(work)
     size = _disk_size(out)
@@ -376,8 +370,6 @@ def _attributes(config: BuildConfig, ident: str) -> dict:
     d = config.describe()
     return {
         **d,
-        "tablegen_version": __version__,
-        "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "build_identity": ident,
         "sign_convention": SIGN_CONVENTION,
         "conventions": "docs/CONVENTIONS.md of the tablegen source",
@@ -393,8 +385,9 @@ def _put(w: TableWriter, path: str, spec: fmt.ArraySpec, values: np.ndarray,
     w.write(path, (slice(None),) * values.ndim, values)
 
 
-def _assemble(config: BuildConfig, out: Path, work: Path, attrs: dict) -> dict:
-    """Gather the task results, assign slots, write every array, mark the table complete."""
+def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: dict) -> dict:
+    """Gather the task results, assign slots, write a new table (replacing the incomplete one of
+    the start), mark it complete."""
     pose = config.pose
     axes = {"ty": pose.ty.values(), "roll": pose.roll.values(), "yaw": pose.yaw.values()}
     nty, nr, nw = pose.shape
@@ -410,9 +403,9 @@ def _assemble(config: BuildConfig, out: Path, work: Path, attrs: dict) -> dict:
     slots = assign_slots(raw["y_wheel"], raw["y_rail"])
     nslots = int(slots.max()) + 1 if np.any(slots >= 0) else 1
 
-    w = TableWriter.resume(out)
-    w.set_attrs({**attrs, "grids": {**attrs["grids"], "nslots": nslots},
-                 fmt.CREEP_SCALE_ATTR: config.creep.scale})
+    w = TableWriter.create(out, fmt=fmt_name, force=True,
+                           attrs={**attrs, "grids": {**attrs["grids"], "nslots": nslots},
+                                  fmt.CREEP_SCALE_ATTR: config.creep.scale})
     chunks = (min(nty, 64), min(nr, 4), min(nw, 4), nslots)
     for name, values in {**axes, "slot": np.arange(nslots)}.items():
         _put(w, fmt.pose_path(name), fmt.POSE_COORDS[name], values)
@@ -444,13 +437,6 @@ def _assemble(config: BuildConfig, out: Path, work: Path, attrs: dict) -> dict:
         _put(w, fmt.wheelset_path(name), spec, ws[name])
     w.finalize()
     return {"contacts": int(valid.sum()), "slots": nslots}
-
-
-def _remove(path: Path) -> None:
-    if path.is_dir():
-        shutil.rmtree(path)
-    else:
-        path.unlink()
 
 
 def _disk_size(path: Path) -> int:

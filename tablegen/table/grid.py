@@ -30,8 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tablegen.errors import TablegenError
+from tablegen.units import MM, MRAD
 
-class GridError(ValueError):
+
+class GridError(TablegenError, ValueError):
     """A grid specification that cannot be built (empty, inverted, too large)."""
 
 
@@ -141,9 +144,6 @@ class CreepGrid:
     def size(self) -> int:
         return self.n_ab * self.n_s * self.n_t * self.n_sigma
 
-
-MM = 1e-3
-MRAD = 1e-3
 
 DEFAULT_POSE = PoseGrid(
     ty=Axis("ty", -12 * MM, 12 * MM, 0.2 * MM),

@@ -1,7 +1,8 @@
 """Where a build writes: its output table and work folder, and the rule for an existing table.
 
-Imports nothing heavy (lookup.format is numpy only), so the command line can refuse a bad
-output path in well under a second, before the builder and numba are loaded.
+`check_output` is the one rule: the builder, the command line and `TableWriter.create` all go
+through it. Imports nothing heavy (lookup.format is numpy only), so the command line can refuse
+a bad output path in well under a second, before the builder and numba are loaded.
 """
 
 from __future__ import annotations
@@ -9,13 +10,22 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from lookup.format import is_complete
+from lookup.format import TableError, is_complete
+from tablegen.errors import TablegenError
 
-__all__ = ["BuildError", "check_output", "work_dir"]
+__all__ = ["BuildError", "NothingToResume", "TableExistsError", "check_output", "work_dir"]
 
 
-class BuildError(RuntimeError):
+class BuildError(TablegenError, RuntimeError):
     """A build that cannot start or continue (existing table, changed configuration, resources)."""
+
+
+class TableExistsError(BuildError, TableError):
+    """The output already holds a table (complete: use force; incomplete: force or resume)."""
+
+
+class NothingToResume(BuildError):
+    """A resume of a complete table that has no work folder left: there is nothing to do."""
 
 
 def work_dir(out: Path) -> Path:
@@ -24,18 +34,22 @@ def work_dir(out: Path) -> Path:
 
 
 def check_output(out: Path, resume: bool, force: bool) -> None:
-    """Refuse an output a build may not write (`BuildError`, with the option that would help).
+    """Refuse an output a build may not write, with the option that would help.
 
-    An existing table is replaced only with ``force`` and finished only with ``resume``; a
-    complete table with no work folder has nothing to resume; the nearest existing folder on
-    the way to ``out`` must be writable.
+    An existing table is replaced only with ``force`` and finished only with ``resume``
+    (`TableExistsError`); a complete table with no work folder has nothing to resume
+    (`NothingToResume`); the nearest existing folder on the way to ``out`` must be writable
+    (`BuildError`).
     """
+    out = Path(out)
     if out.exists() and not resume and not force:
-        state = "complete" if is_complete(out) else "incomplete (an interrupted build)"
-        hint = "--force to replace it" + ("" if state == "complete" else ", --resume to finish it")
-        raise BuildError(f"{out} exists and is {state}: use {hint}")
+        if is_complete(out):
+            raise TableExistsError(f"{out}: a complete table exists; use --force to replace it")
+        raise TableExistsError(f"{out}: an incomplete table exists (an interrupted build); use "
+                               "--force to replace it, --resume to finish it")
     if resume and out.exists() and is_complete(out) and not work_dir(out).exists():
-        raise BuildError(f"{out} is already complete: nothing to resume (use --force to rebuild)")
+        raise NothingToResume(f"{out} is already complete: nothing to resume (use --force to "
+                              "rebuild)")
     folder = out.parent.resolve()
     while not folder.exists():
         folder = folder.parent

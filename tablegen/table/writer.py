@@ -1,4 +1,4 @@
-"""Chunked table writer (zarr v3 default, HDF5 with the same layout), reopenable to finish.
+"""Chunked table writer (zarr v3 default, HDF5 with the same layout).
 
 The layout, names and checks live in `lookup.format` (docs/FORMAT.md); this module only stores.
 
@@ -7,19 +7,17 @@ Life cycle of a table::
     w = TableWriter.create(path, fmt="zarr", attrs={...})   # root attrs, complete=False
     w.require_array("pose/gap", shape, "float64", chunks, dims, units, long_name)
     w.write("pose/gap", (slice(0, 8), ...), values)
-    ...                                                # killed here? -> TableWriter.resume(path)
+    ...
     w.finalize()   # manifest (shape, dtype, sha256 of every array), then complete=True, last
 
 Until `finalize` has written ``complete = True`` the table is refused by `lookup.open_table`.
-The writer keeps no record of which parts were written: `resume` only reopens an incomplete
-table, and the caller rewrites whatever it needs (after a kill, unflushed HDF5 data, even whole
-arrays, may be missing). The builder (`tablegen.table.build`) keeps its finished tasks in
-``<table>.work/`` and writes every array on assembly.
+The writer keeps no record of what was written and does not reopen a table: a build resumes
+from its work folder (``<table>.work/``, `tablegen.table.build`) and writes a new table on
+assembly. An existing table is replaced only with ``force`` (`tablegen.table.output.check_output`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import datetime
 import json
 import os
@@ -40,14 +38,11 @@ from lookup.format import (
     storage_format,
 )
 from tablegen import __version__
+from tablegen.table.output import check_output
 
 FORMATS = ("zarr", "hdf5")
 #: Root attributes only the writer sets.
 _RESERVED = ("format", "format_version", "manifest", "complete", "units")
-
-
-class TableExistsError(TableError):
-    """The target path already holds a table (complete: use force; incomplete: resume)."""
 
 
 def _json_default(value: Any) -> Any:
@@ -177,14 +172,13 @@ def _backend(fmt: str, path: Path, mode: str):
 
 
 class TableWriter:
-    """Writes one table, chunk by chunk, resumably. Use `create` or `resume`, not the init."""
+    """Writes one table, chunk by chunk. Use `create`, not the init."""
 
     def __init__(self, path: Path, fmt: str, backend):
         self.path = path
         self.fmt = fmt
         self._backend = backend
 
-    # -- opening -------------------------------------------------------------------------------
     @classmethod
     def create(
         cls,
@@ -195,9 +189,9 @@ class TableWriter:
     ) -> TableWriter:
         """Start a new table at ``path`` with root attributes ``attrs`` (marked incomplete).
 
-        An existing complete table is refused unless ``force``; an existing incomplete one is
-        refused unless ``force`` (use `resume` to finish it). ``force`` deletes only a path
-        that is a table (zarr group or HDF5 file).
+        An existing table (complete or not) is refused unless ``force``
+        (`tablegen.table.output.check_output`: `TableExistsError`); ``force`` deletes only a
+        path that is a table (zarr group or HDF5 file).
         """
         if fmt not in FORMATS:
             raise ValueError(f"fmt={fmt!r}: choose one of {FORMATS}")
@@ -207,15 +201,9 @@ class TableWriter:
             raise ValueError(f"root attributes {reserved} are set by the writer, not the caller")
         path = Path(path)
         if path.exists():
-            existing = storage_format(path)  # raises for a path that is not a table
-            if not force:
-                with contextlib.closing(_backend(existing, path, "r")) as backend:
-                    complete = backend.get_attrs().get("complete") is True
-                state = "a complete" if complete else "an incomplete"
-                hint = "pass force=True (--force)"
-                if not complete:
-                    hint += " or resume it (--resume)"
-                raise TableExistsError(f"{path}: {state} table exists; {hint} to overwrite")
+            storage_format(path)  # raises for a path that is not a table
+        check_output(path, resume=False, force=force)
+        if path.exists():
             if path.is_dir():
                 shutil.rmtree(path)
             else:
@@ -231,27 +219,6 @@ class TableWriter:
         writer._backend.set_attrs({**base, **attrs, "complete": False})
         writer._backend.flush()
         return writer
-
-    @classmethod
-    def resume(cls, path: str | os.PathLike) -> TableWriter:
-        """Reopen an incomplete table to finish it; a complete or foreign table is refused."""
-        path = Path(path)
-        fmt = storage_format(path)
-        backend = _backend(fmt, path, "r+")
-        attrs = backend.get_attrs()
-        problem = None
-        if attrs.get("format") != FORMAT_NAME or attrs.get("format_version") != FORMAT_VERSION:
-            problem = (
-                f"not a {FORMAT_NAME} version {FORMAT_VERSION} table "
-                f"(format={attrs.get('format')!r}, "
-                f"format_version={attrs.get('format_version')!r})"
-            )
-        elif attrs.get("complete") is True:
-            problem = "the table is complete; nothing to resume (use force to rebuild)"
-        if problem:
-            backend.close()
-            raise TableError(f"{path}: {problem}")
-        return cls(path, fmt, backend)
 
     # -- content -------------------------------------------------------------------------------
     @property
@@ -303,7 +270,7 @@ class TableWriter:
         if got_shape != shape or got_dtype != dtype.name:
             raise TableError(
                 f"{self.path}: array {name!r} exists with shape {got_shape} dtype {got_dtype}, "
-                f"requested shape {shape} dtype {dtype.name} (a resume with another grid?)"
+                f"requested shape {shape} dtype {dtype.name}"
             )
         self._backend.set_array_attrs(existing, attributes)
 
@@ -337,11 +304,5 @@ class TableWriter:
         self.close()
 
     def close(self) -> None:
-        """Release the file handles (the table stays as it is: complete or resumable)."""
+        """Release the file handles (the table stays as it is: complete or not)."""
         self._backend.close()
-
-    def __enter__(self) -> TableWriter:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
