@@ -14,6 +14,7 @@ from tablegen.check import (
     POSE_ERROR_FIELDS,
     CheckError,
     check_table,
+    direct_model,
     failures,
     jump_cells,
     stats,
@@ -153,3 +154,33 @@ def test_cli_max_error_gate(tread_table, tmp_path):
     assert r["end_to_end"]["force"]["n"] > 0
     assert res.exit_code == 0, res.output
     assert "PASS" in res.output
+
+
+def test_a_table_of_the_elliptic_traction_bound_is_checked_with_that_bound(tmp_path):
+    """A table built with bound="elliptic" is checked against a direct path of the same bound:
+    at the grid nodes the creep table equals the direct FASTSIM, and the end-to-end direct
+    forces (direct_forces) are those of the elliptic bound, not of contact_forces' parabolic."""
+    from dataclasses import replace
+
+    from tablegen.check.sections import direct_forces
+    from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.grid import MM, QUICK_CREEP, Axis, PoseGrid
+
+    out = tmp_path / "elliptic.zarr"
+    pose = PoseGrid(ty=Axis("ty", -4 * MM, -2 * MM, 1 * MM), roll=Axis("roll", 0.0, 0.0, 1.0),
+                    yaw=Axis("yaw", 0.0, 0.0, 1.0))
+    build(BuildConfig(wheel=load("S1002"), rail=load("UIC60"), pose=pose, creep=QUICK_CREEP,
+                      bound="elliptic"), out, progress=False)
+    t = open_table(out)
+    model = direct_model(t)
+    assert model.bound == "elliptic"
+    r = check_table(t, samples=200, end_to_end_samples=8, seed=5, at_nodes=True)
+    assert r["direct"]["fastsim"]["bound"] == "elliptic"
+    assert r["creep"]["force"]["max"] < 1e-7
+    assert r["end_to_end"]["force"]["n"] > 0 and r["end_to_end"]["no_direct_contact"] == 0
+    args = (-3 * MM, 0.0, 0.0, 80e3, 2e-3, 1e-3, 0.5, 0.3)  # ty, roll, yaw, N, xi, eta, phi, mu
+    elliptic = direct_forces(model, *args)
+    parabolic = direct_forces(replace(model, bound="parabolic"), *args)
+    np.testing.assert_array_equal(elliptic.N, parabolic.N)
+    assert not np.allclose(elliptic.Fx, parabolic.Fx, rtol=1e-3)

@@ -1,2 +1,163 @@
-from tablegen.check.sections import *  # noqa: F401,F403
-from tablegen.check.sections import __all__  # noqa: F401
+"""Accuracy check of a table: the table path (`lookup`) against the direct path
+(`tablegen.mechanics.direct`).
+
+On random samples the builder never saw (continuous uniform draws, so almost surely no grid
+node), the runtime interpolation is compared with the same contact search, Hertz, Kalker and
+FASTSIM the builder ran. The direct path is rebuilt from the table's own attributes: profiles
+(by name, their SHA-256 must match the table's), placement, material, ``max_contacts`` and the
+FASTSIM discretisation (scheme, nx, ny). The direct FASTSIM therefore has the table's
+discretisation, and the check measures the *interpolation* error of the table only, not the
+FASTSIM discretisation error (see ``python -m tablegen.mechanics.fastsim`` for that).
+
+Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
+
+1. ``creep`` — the creep table alone. a/b log-uniform over the table's range; reduced
+   creepages of L1 magnitude m = |ux| + |uy| + |uphi| with s = m/(m + c) uniform on (0, 1)
+   (no slip to full sliding), lateral share |uy|/(|ux| + |uy|) uniform on (0, 1), spin share
+   uphi/m uniform on (-1, 1), random signs (every octant: the symmetries are checked too).
+   Error: |(dfx, dfy)|, the vector norm of the tangential force error in units of mu N;
+   ``mz``: |dMz| in units of mu N sqrt(ab).
+2. ``pose`` — the pose table alone, at poses uniform over the table's (ty, roll, yaw) box.
+   Contacts are matched by position (|dy_wheel| + |dy_rail| <= ``MATCH_TOL``, nearest first);
+   errors of the matched ones per field (``POSE_ERROR_FIELDS``), and the counts of contacts
+   present in one path only.
+3. ``end_to_end`` — random pose, wheel load N ~ U(20, 150) kN, friction mu ~ U(0.1, 0.6),
+   creepages xi, eta log-uniform in magnitude over 1e-5 .. 2e-2 and spin phi over
+   1e-3 .. 3 1/m with random signs (linear regime to full sliding), the same for each contact of
+   the pose: `lookup.Table.forces` vs `tablegen.mechanics.direct.contact_forces`. Error per contact:
+   |(dFx, dFy)| / (mu N_k), N_k the larger of the two paths' loads of that contact; a loaded
+   contact present in one path only counts with its whole force (``unmatched``).
+   ``force_wheel``: the same |(dFx, dFy)| over mu N (N the wheel load: what a light contact's
+   error means for the wheel); ``normal``: |dN_k| / N. Contacts whose a/b lies outside the
+   creep table's range are clamped by the runtime: they are reported apart
+   (``outside_creep_range``), not in the stats.
+4. ``near_jumps`` — sections 2 and 3 restricted to the pose-grid cells in which a contact jump
+   happens, detected from the table itself (:func:`jump_cells`: the lowest slot differs
+   between the corners of the cell, or a slot that can carry load at one corner is invalid at
+   another). Such cells are rare, so
+   ``samples // 4`` extra poses are drawn inside them; ``pose`` and ``end_to_end`` above hold
+   the samples *away* from jumps only.
+
+``check_table`` returns (and ``--json`` writes) a dict::
+
+    {"table": path, "seconds": float, "seed": int, "at_nodes": bool,
+     "direct": {"wheel", "rail", "fastsim": {scheme, nx, ny}, "max_contacts"},
+     "creep": {"force": STATS, "mz": STATS, "seconds"},
+     "pose": {"fields": {name: STATS + "unit"}, "n_poses", "n_direct", "n_table",
+              "unmatched_direct", "unmatched_table", "poses_disagree", "seconds"},
+     "end_to_end": {"force": STATS, "force_wheel": STATS, "normal": STATS, "n_poses",
+                    "unmatched",
+                    "outside_creep_range": STATS, "no_direct_contact", "seconds"},
+     "near_jumps": {"jump_cells", "cells", "pose": {...as pose}, "end_to_end": {...}},
+     "targets": {name: {"value", "target", "met"}},
+     "worst": [{"section", "error", "inputs": {...}, "table": {...}, "direct": {...}}, ...],
+     "samples": {"creep": {...}, "end_to_end": {...}}}
+
+with STATS = {"max", "p99", "median", "n"} (None when n = 0). ``worst`` lists the ten worst
+samples of each of creep, pose (by |d gamma|), end_to_end and near-jump end_to_end, with
+inputs in SI. ``samples`` holds the per-sample inputs and errors for the error maps of
+`tablegen.plots`.
+
+``at_nodes=True`` samples grid nodes instead (creep at random nodes, mapped to reduced
+creepages by `lookup.similarity.creep_from_coordinates`, with random signs; poses at pose-grid
+nodes): a self-consistency test of the build (pose errors must be
+zero; the end-to-end error is then the creep interpolation alone).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+from lookup import Table, open_table
+from tablegen.check.report import TARGETS, failures, report, targets, write_json
+from tablegen.check.sampling import jump_cells, jump_poses, near_jump, node_poses, uniform_poses
+from tablegen.check.sections import (
+    MATCH_TOL,
+    POSE_ERROR_FIELDS,
+    CheckError,
+    DirectModel,
+    check_creep,
+    check_end_to_end,
+    check_pose,
+    direct_model,
+    stats,
+)
+
+__all__ = [
+    "CheckError",
+    "DirectModel",
+    "MATCH_TOL",
+    "POSE_ERROR_FIELDS",
+    "TARGETS",
+    "check_table",
+    "direct_model",
+    "failures",
+    "jump_cells",
+    "report",
+    "stats",
+    "write_json",
+]
+
+
+def check_table(table: Table | str | os.PathLike, samples: int = 4000, seed: int = 0,
+                end_to_end_samples: int | None = None, at_nodes: bool = False,
+                progress: bool = False) -> dict[str, Any]:
+    """Run sections 1–4 (module docstring) and return the result dict.
+
+    ``samples``: creep and pose samples; ``end_to_end_samples`` (default ``samples // 4``,
+    each costs one direct contact search + FASTSIM): end-to-end poses; ``samples // 4`` extra
+    pose and ``end_to_end_samples // 4`` extra end-to-end samples inside jump cells; ``seed``
+    of the random generator; ``at_nodes``: sample grid nodes (self-consistency).
+    """
+    t0 = time.perf_counter()
+    if not isinstance(table, Table):
+        table = open_table(table)
+    if samples < 1:
+        raise CheckError(f"samples must be >= 1, got {samples}")
+    ne = samples // 4 if end_to_end_samples is None else int(end_to_end_samples)
+    if ne < 0:
+        raise CheckError(f"end_to_end_samples must be >= 0, got {ne}")
+    model = direct_model(table)
+    rng = np.random.default_rng(seed)
+    cells = jump_cells(table)
+
+    creep, worst_c, samp_c = check_creep(table, model, rng, samples, at_nodes)
+
+    def poses(n: int) -> tuple[np.ndarray, ...]:
+        return node_poses(table, rng, n) if at_nodes else uniform_poses(table, rng, n)
+
+    def split(p: tuple[np.ndarray, ...], extra: tuple[np.ndarray, ...]):
+        near = near_jump(table, cells, *p)
+        away = tuple(v[~near] for v in p)
+        close = tuple(np.concatenate((v[near], x)) for v, x in zip(p, extra, strict=True))
+        return away, close
+
+    njump = 0 if at_nodes else samples // 4
+    away, close = split(poses(samples), jump_poses(table, cells, rng, njump))
+    pose, worst_p = check_pose(table, model, *away)
+    pose_near, worst_pn = check_pose(table, model, *close, section="pose_near_jumps")
+
+    ejump = 0 if at_nodes else ne // 4
+    away, close = split(poses(ne), jump_poses(table, cells, rng, ejump))
+    e2e, worst_e, samp_e = check_end_to_end(table, model, rng, *away, progress=progress)
+    e2e_near, worst_en, samp_en = check_end_to_end(table, model, rng, *close, progress=progress,
+                                                   section="near_jumps")
+    return {
+        "table": str(table.path),
+        "seconds": time.perf_counter() - t0,
+        "seed": int(seed),
+        "at_nodes": bool(at_nodes),
+        "direct": model.describe(),
+        "creep": creep,
+        "pose": pose,
+        "end_to_end": e2e,
+        "near_jumps": {"jump_cells": int(cells.sum()), "cells": int(cells.size),
+                       "pose": pose_near, "end_to_end": e2e_near},
+        "targets": targets(creep, e2e),
+        "worst": worst_c + worst_p + worst_pn + worst_e + worst_en,
+        "samples": {"creep": samp_c, "end_to_end": samp_e, "near_jumps": samp_en},
+    }

@@ -1,0 +1,138 @@
+"""The check's result (`tablegen.check`): targets, the --max-error gate, JSON, printed report."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+__all__ = ["TARGETS", "failures", "report", "targets", "write_json"]
+
+#: Targets for the default table, fractions of mu N.
+TARGETS = {"creep_p99": 0.002, "creep_max": 0.005, "end_to_end_p99": 0.005}
+
+
+def targets(creep: dict, end_to_end: dict) -> dict[str, dict]:
+    """{name: {"value", "target", "met"}} of the creep and end-to-end sections (away from jumps)."""
+    values = {
+        "creep_p99": creep["force"]["p99"],
+        "creep_max": creep["force"]["max"],
+        "end_to_end_p99": end_to_end["force"]["p99"],
+    }
+    return {k: {"value": v, "target": TARGETS[k],
+                "met": None if v is None else bool(v <= TARGETS[k])}
+            for k, v in values.items()}
+
+
+def failures(result: dict[str, Any], max_error: float) -> list[str]:
+    """Gate: messages for each of creep max and end-to-end p99 (away from jumps) above
+    ``max_error`` (fraction of mu N); empty if the table passes."""
+    out = []
+    for label, v in (("creep table max", result["creep"]["force"]["max"]),
+                     ("end-to-end p99 away from jumps", result["end_to_end"]["force"]["p99"])):
+        if v is None:
+            out.append(f"{label}: no samples")
+        elif v > max_error:
+            out.append(f"{label} {100 * v:.3f} % of mu N exceeds --max-error {100 * max_error:g} %")
+    return out
+
+
+def write_json(result: dict[str, Any], path: str | os.PathLike) -> None:
+    """Write the result dict as JSON (schema in the module docstring)."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(result, indent=1, allow_nan=False))
+
+
+_W = 44  # label column of the printed report
+
+
+def _pct(s: dict) -> str:
+    if not s["n"]:
+        return "  (no samples)"
+    return (f"{100 * s['max']:10.4f} {100 * s['p99']:10.4f} {100 * s['median']:10.4f} "
+            f"{s['n']:7d}")
+
+
+def _si(s: dict, scale: float) -> str:
+    if not s["n"]:
+        return "  (no samples)"
+    return (f"{s['max'] * scale:10.4g} {s['p99'] * scale:10.4g} {s['median'] * scale:10.4g} "
+            f"{s['n']:7d}")
+
+
+_POSE_SCALE = {"rad": (1e3, "mrad"), "m": (1e6, "µm"), "1": (100.0, "%")}
+
+
+def _pose_lines(p: dict, title: str) -> list[str]:
+    lines = [f"{title}: {p['n_poses']} poses, contacts {p['n_direct']} direct / {p['n_table']} "
+             f"table; in one path only: {p['unmatched_direct']} direct, {p['unmatched_table']} "
+             f"table ({p['poses_disagree']} poses disagree)"]
+    if not p["n_poses"]:
+        return lines
+    for name, s in p["fields"].items():
+        scale, unit = _POSE_SCALE[s["unit"]]
+        label = f"  {name} ({'relative' if s['unit'] == '1' else 'absolute'}) [{unit}]"
+        lines.append(f"{label:<{_W}s}{_si(s, scale)}")
+    return lines
+
+
+def _e2e_lines(e: dict, title: str) -> list[str]:
+    lines = [f"{title}: {e['n_poses']} poses, {e['unmatched']} loaded contacts in one path "
+             f"only, {e['no_direct_contact']} poses without a direct Hertzian contact"]
+    if not e["n_poses"]:
+        return lines
+    return lines + [
+        f"{'  |dF_k|/(mu N_k) per contact [%]':<{_W}s}{_pct(e['force'])}",
+        f"{'  |dF_k|/(mu N), N the wheel load [%]':<{_W}s}{_pct(e['force_wheel'])}",
+        f"{'  |dN_k|/N [%]':<{_W}s}{_pct(e['normal'])}",
+        f"{'  a/b outside creep table, clamped [%]':<{_W}s}{_pct(e['outside_creep_range'])}",
+    ]
+
+
+def report(result: dict[str, Any]) -> str:
+    """Human-readable summary of a check result."""
+    r = result
+    d = r["direct"]
+    f = d["fastsim"]
+    head = f"{'':<{_W}s}{'max':>10s} {'p99':>10s} {'median':>10s} {'n':>7s}"
+    lines = [
+        f"check of {r['table']} ({'grid nodes' if r['at_nodes'] else 'random off-grid samples'},"
+        f" seed {r['seed']}, {r['seconds']:.1f} s)",
+        f"direct path: {d['wheel']} on {d['rail']}, FASTSIM {f['scheme']} {f['nx']}x{f['ny']} "
+        "(the table's own discretisation: the errors are interpolation errors only)",
+        head,
+        "creep table:",
+        f"{'  |dF|/(mu N) [%]':<{_W}s}{_pct(r['creep']['force'])}",
+        f"{'  |dMz|/(mu N sqrt(ab)) [%]':<{_W}s}{_pct(r['creep']['mz'])}",
+        *_pose_lines(r["pose"], "pose table, away from jumps"),
+        *_e2e_lines(r["end_to_end"], "end to end, away from jumps"),
+        f"near contact jumps ({r['near_jumps']['jump_cells']} of {r['near_jumps']['cells']} pose "
+        "cells):",
+        *_pose_lines(r["near_jumps"]["pose"], "pose table, near jumps"),
+        *_e2e_lines(r["near_jumps"]["end_to_end"], "end to end, near jumps"),
+        "targets (default table):",
+    ]
+    for name, t in r["targets"].items():
+        v = "n/a" if t["value"] is None else f"{100 * t['value']:.4f} %"
+        met = {True: "met", False: "NOT met", None: "n/a"}[t["met"]]
+        lines.append(f"  {name:<16s} {v:>12s}  target <= {100 * t['target']:g} %  {met}")
+    lines.append("worst cases:")
+    for w in r["worst"]:
+        if w["section"] == "creep":
+            i = w["inputs"]
+            lines.append(f"  creep      {100 * w['error']:8.4f} %  a/b={i['a_over_b']:.4g} "
+                         f"u=({i['ux']:+.4g}, {i['uy']:+.4g}, {i['uphi']:+.4g}) s={i['s']:.4f}")
+        elif w["section"].startswith("pose"):
+            i = w["inputs"]
+            lines.append(f"  {w['section']:<10s} {1e3 * w['error']:8.4f} mrad  "
+                         f"ty={1e3 * i['ty']:+.3f} mm roll={1e3 * i['roll']:+.3f} "
+                         f"yaw={1e3 * i['yaw']:+.3f} mrad")
+        else:
+            i = w["inputs"]
+            lines.append(f"  {w['section']:<10s} {100 * w['error']:8.4f} %  ty={1e3 * i['ty']:+.3f}"
+                         f" mm roll={1e3 * i['roll']:+.3f} yaw={1e3 * i['yaw']:+.3f} mrad "
+                         f"N={i['N'] / 1e3:.1f} kN mu={i['mu']:.2f} xi={i['xi']:+.2e} "
+                         f"eta={i['eta']:+.2e} phi={i['phi']:+.2e}/m"
+                         + ("" if w["matched"] else " (contact in one path only)"))
+    return "\n".join(lines)
