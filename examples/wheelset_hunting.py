@@ -55,11 +55,12 @@ points of the centred wheelset (both from the same table).
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
+import click
 import numba
 import numpy as np
 
@@ -640,21 +641,26 @@ def _parse_range(text: str) -> np.ndarray:
     return np.arange(lo, hi + 0.5 * step, step)
 
 
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("table", help="contact table (zarr directory or HDF5 file)")
-    p.add_argument("--low-speed", type=float, default=5.0, help="kinematic run speed [m/s]")
-    p.add_argument("--y0", type=float, default=4.0,
-                   help="initial lateral offset of the kinematic run [mm]")
-    p.add_argument("--y0-small", type=float, default=1.0,
-                   help="small initial offset of the first sweep [mm]")
-    p.add_argument("--flange-y0", type=float, default=6.5,
-                   help="initial offset of the second sweep, at the flange [mm]")
-    p.add_argument("--sweep", default="20:90:5", help="speed sweep MIN:MAX:STEP [m/s]")
-    p.add_argument("--distance", type=float, default=250.0, help="sweep run length [m]")
-    p.add_argument("--plot", default="hunting.png", help="PNG of y vs distance")
-    a = p.parse_args(argv)
-    table = lookup.open_table(a.table)
+@click.command(help=__doc__.split("\n")[0]
+               + "\n\nTABLE: contact table (zarr directory or HDF5 file).")
+@click.argument("table_path", metavar="TABLE", type=click.Path(exists=True, path_type=Path))
+@click.option("--low-speed", type=float, default=5.0, show_default=True,
+              help="kinematic run speed [m/s]")
+@click.option("--y0", "y0_mm", type=float, default=4.0, show_default=True,
+              help="initial lateral offset of the kinematic run [mm]")
+@click.option("--y0-small", type=float, default=1.0, show_default=True,
+              help="small initial offset of the first sweep [mm]")
+@click.option("--flange-y0", type=float, default=6.5, show_default=True,
+              help="initial offset of the second sweep, at the flange [mm]")
+@click.option("--sweep", default="20:90:5", show_default=True,
+              help="speed sweep MIN:MAX:STEP [m/s]")
+@click.option("--distance", type=float, default=250.0, show_default=True,
+              help="sweep run length [m]")
+@click.option("--plot", "plot_path", default="hunting.png", show_default=True,
+              help="PNG of y vs distance")
+def main(table_path: Path, low_speed: float, y0_mm: float, y0_small: float, flange_y0: float,
+         sweep: str, distance: float, plot_path: str) -> None:
+    table = lookup.open_table(table_path)
     model = WheelsetModel()
     print(f"table {table.path}; model {model} (k_psi = {model.k_psi:.3g} N m/rad)")
     f11, f22 = creep_coefficients(table, model.axle_load / 2, model.mu)
@@ -662,11 +668,11 @@ def main(argv: list[str] | None = None) -> None:
           f"f22 = {f22 / 1e6:.2f} MN")
 
     soft = WheelsetModel(k_y=0.0, k_x=0.0)
-    simulate(table, a.low_speed, 1e-3 * a.y0, 0.5, soft)  # load the compiled loop (not timed)
-    r0 = simulate(table, a.low_speed, 1e-3 * a.y0, 80.0, soft, record_every=1)
+    simulate(table, low_speed, 1e-3 * y0_mm, 0.5, soft)  # load the compiled loop (not timed)
+    r0 = simulate(table, low_speed, 1e-3 * y0_mm, 80.0, soft, record_every=1)
     xs, lam, amp = cycles(r0.x, r0.y)
-    print(f"\nkinematic run: free wheelset (k_y = k_x = 0) at V = {a.low_speed} m/s, "
-          f"y0 = {a.y0} mm, dt = {1e3 * r0.dt:.3f} ms")
+    print(f"\nkinematic run: free wheelset (k_y = k_x = 0) at V = {low_speed} m/s, "
+          f"y0 = {y0_mm} mm, dt = {1e3 * r0.dt:.3f} ms")
     print("  cycle  x0 (m)  amplitude (mm)  wavelength (m)  Klingel (m)  gamma_e   error")
     for k, (x_, l_, a_) in enumerate(zip(xs, lam, amp, strict=True)):
         lk, ge, e, rc = klingel(table, a_)
@@ -679,37 +685,37 @@ def main(argv: list[str] | None = None) -> None:
           f"calls per step, 8 evaluations of a wheel); contact evaluation: "
           f"{100 * share:.0f} % of the loop time")
 
-    speeds = _parse_range(a.sweep)
-    print(f"\nspeed sweep over {a.distance} m, default model (k_psi = {model.k_psi:.3g} N m/rad):")
+    speeds = _parse_range(sweep)
+    print(f"\nspeed sweep over {distance} m, default model (k_psi = {model.k_psi:.3g} N m/rad):")
     vcs = {}
     flange_speed = math.inf
-    for y0 in (1e-3 * a.y0_small, 1e-3 * a.flange_y0):
-        pts = speed_sweep(table, speeds, y0, a.distance, model)
+    for y0 in (1e-3 * y0_small, 1e-3 * flange_y0):
+        pts = speed_sweep(table, speeds, y0, distance, model)
         print(f"  from y0 = {1e3 * y0:.1f} mm:")
         for q in pts:
             print(f"    V = {q.V:6.1f} m/s ({3.6 * q.V:4.0f} km/h): {q.outcome:<18s} growth "
                   f"{q.growth:+.2e} 1/m, last cycle: amplitude {1e3 * q.amplitude:5.2f} mm, "
                   f"wavelength {q.wavelength:6.2f} m")
-        vcs[y0] = critical_speed(table, pts, a.distance, model)
+        vcs[y0] = critical_speed(table, pts, distance, model)
         flange_speed = min([q.V for q in pts if q.outcome == "flange limit cycle"] + [flange_speed])
         print(f"  critical speed (lowest sustained) from y0 = {1e3 * y0:.1f} mm: "
               f"{vcs[y0]:.1f} m/s ({3.6 * vcs[y0]:.0f} km/h)")
-    runs = [(f"free wheelset (k_y = k_x = 0), V = {a.low_speed} m/s, y0 = {a.y0} mm: "
+    runs = [(f"free wheelset (k_y = k_x = 0), V = {low_speed} m/s, y0 = {y0_mm} mm: "
              f"kinematic motion, Klingel lambda = {klingel(table, amp[0])[0]:.2f} m at "
              f"{1e3 * amp[0]:.2f} mm, simulated {lam[0]:.2f} m", r0)]
-    vc = vcs[1e-3 * a.flange_y0]
+    vc = vcs[1e-3 * flange_y0]
     for V in [*((0.9 * vc, 1.1 * vc) if math.isfinite(vc) else ()),
               *((flange_speed,) if math.isfinite(flange_speed) else ())]:
         try:
-            r = simulate(table, V, 1e-3 * a.flange_y0, a.distance, model)
+            r = simulate(table, V, 1e-3 * flange_y0, distance, model)
         except (lookup.OutsideTableError, NoContactError) as exc:
             print(f"  not plotted: {exc}")
             continue
-        q = classify(r, 1e-3 * a.flange_y0)
+        q = classify(r, 1e-3 * flange_y0)
         runs.append((f"suspended wheelset, V = {V:.1f} m/s ({3.6 * V:.0f} km/h), y0 = "
-                     f"{a.flange_y0} mm: {q.outcome}", r))
-    _plot(a.plot, runs)
-    print(f"\nplot: {a.plot}")
+                     f"{flange_y0} mm: {q.outcome}", r))
+    _plot(plot_path, runs)
+    print(f"\nplot: {plot_path}")
 
 
 if __name__ == "__main__":
