@@ -5,13 +5,13 @@ Frames (docs/CONVENTIONS.md), all SI:
 - wheel: y = S from the taping line (m), flange at y < 0, field side y > 0; z = radius increase
   r - r0 (m), positive on the flange. This is the LEFT wheel; the right one is its mirror.
 - rail: y from the head centre line (m), gauge side y < 0; z up (m), 0 at the crown; the rail
-  upright (inclination is a placement parameter, tablegen.placement).
+  upright (inclination is a placement parameter, tablegen.contact.placement).
 
 Named profiles live in ``profiles/`` (index ``profiles/library.json``, described in
 ``profiles/README.md``); ``available()`` lists them, ``load(name)`` finds them
 case-insensitively, ``load(path)`` reads a user's file: ``.json`` analytic definition
-(tablegen.standard_profiles), ``.prw``/``.prr`` SIMPACK or any other extension as plain text
-``y z`` in mm (tablegen.profile_io). Point files are smoothed by a cubic smoothing spline.
+(tablegen.profiles.standard), ``.prw``/``.prr`` SIMPACK or any other extension as plain text
+``y z`` in mm (tablegen.profiles.io). Point files are smoothed by a cubic smoothing spline.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, PPoly
 from scipy.optimize import brentq
 
-from tablegen.profile_io import (
+from tablegen.profiles.io import (
     DEFAULT_SIGMA,
     ProfileError,
     ProfileFileError,
@@ -39,7 +39,8 @@ from tablegen.profile_io import (
     fit_spline,
     read_points,
 )
-from tablegen.standard_profiles import curve_from_definition
+from tablegen.profiles.standard import curve_from_definition
+from tablegen.units import MM
 
 __all__ = ["Profile", "ProfileError", "ProfileFileError", "ProfileRangeError",
            "UnknownProfileError", "load", "available", "LIBRARY_DIR"]
@@ -50,13 +51,16 @@ def _library_dir() -> Path:
     spec = importlib.util.find_spec("tablegen.library")
     if spec is not None and spec.origin is not None:
         return Path(spec.origin).parent
-    return Path(__file__).resolve().parent.parent / "profiles"
+    return Path(__file__).resolve().parents[2] / "profiles"
 
 
 LIBRARY_DIR = _library_dir()
 """Folder of the named profile library (``profiles/`` in the repository)."""
 
 KINDS = ("wheel", "rail")
+FLANGE_BACK_OFFSET = 0.070
+"""m: the flange back face of a standard wheel profile is 70 mm from its taping line (S1002,
+EN 13715), the default ``y_flange_back = -FLANGE_BACK_OFFSET`` of a wheel point file."""
 _RANGE_TOL = 1e-9  # m: evaluation this far outside [y_min, y_max] is clamped, not refused
 
 
@@ -287,7 +291,7 @@ def _file_profile(path: Path, name: str, kind: str | None, fmt: str | None,
         z = z - z0
     resid = (z - spl(y)) / np.sqrt(1.0 + spl(y, 1) ** 2)
     y_fb = opts.get("y_flange_back")
-    y_fb = (-0.070 if y_fb is None else 1e-3 * float(y_fb)) if kind == "wheel" else None
+    y_fb = (-FLANGE_BACK_OFFSET if y_fb is None else MM * float(y_fb)) if kind == "wheel" else None
     return Profile(name=name, kind=kind, source=p, sha256=_sha256(path), y_min=float(y[0]),
                    y_max=float(y[-1]), y_flange_back=y_fb,
                    breakpoints=np.unique(spl.t[spl.k:-spl.k]),
@@ -335,7 +339,7 @@ def load(name_or_path: str | os.PathLike, kind: str | None = None,
 
     Point files: ``options`` (the same keys as a library entry, lengths in mm): ``sigma``
     (smoothing: noise level normal to the surface, mm, default 0.005; see
-    tablegen.profile_io.fit_spline), ``y_scale``, ``z_scale``
+    tablegen.profiles.io.fit_spline), ``y_scale``, ``z_scale``
     (+-1 flips of the file's y / z), ``y_range`` ((min, max) mm kept, after the flips),
     ``pre_inclination`` (rails: tan of the cant the file is stored at, undone),
     ``rail_origin`` (rails: "faces" (default), "crown" or "file": how the head centre line

@@ -1,0 +1,346 @@
+"""Sections 1-3 of the check (`tablegen.check`): creep table, pose table, end to end.
+
+Each compares the table path (`lookup`) with the direct path rebuilt from the table's own
+attributes (:func:`direct_model`) on the samples it is given, and returns its summary, its
+worst cases and, where the error maps need them, its samples.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from lookup import Table
+from tablegen.check.sampling import (
+    CREEP_RANGE,
+    LOAD_RANGE,
+    MU_RANGE,
+    SPIN_RANGE,
+    creepages_at,
+    node_creepages,
+    signed_log_uniform,
+)
+from tablegen.contact.placement import Placement
+from tablegen.errors import TablegenError
+from tablegen.mechanics.direct import DirectForces, Material, contact_forces, pose_contacts
+from tablegen.mechanics.fastsim import fastsim, fastsim_normalised_batch
+from tablegen.mechanics.kalker import creep_coefficients
+from tablegen.profiles import Profile, load
+
+__all__ = ["MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "CheckError", "DirectModel",
+           "check_creep", "check_end_to_end", "check_pose", "direct_forces", "direct_model",
+           "stats"]
+
+MATCH_TOL = 3.0e-3
+"""m: largest |dy_wheel| + |dy_rail| for a table contact and a direct contact to be the same."""
+
+#: Pose-table fields compared in section 2: name -> (unit, relative?). Relative errors are
+#: |table/direct - 1|; the others absolute differences in the unit.
+POSE_ERROR_FIELDS: dict[str, tuple[str, bool]] = {
+    "gamma": ("rad", False),
+    "r": ("m", False),
+    "y_wheel": ("m", False),
+    "y_rail": ("m", False),
+    "y_contact": ("m", False),
+    "z_contact": ("m", False),
+    "x_contact": ("m", False),
+    "gap": ("m", False),
+    "a1": ("1", True),
+    "b1": ("1", True),
+    "k_hertz": ("1", True),
+}
+
+NWORST = 10
+
+
+class CheckError(TablegenError, ValueError):
+    """The check cannot reproduce the table's direct path (profile changed, no samples...)."""
+
+
+@dataclass(frozen=True)
+class DirectModel:
+    """Everything the direct path needs, reconstructed from a table's attributes (SI)."""
+
+    wheel: Profile
+    rail: Profile
+    placement: Placement
+    material: Material
+    scheme: str
+    bound: str
+    nx: int
+    ny: int
+    max_contacts: int
+
+    def describe(self) -> dict[str, Any]:
+        return {"wheel": self.wheel.name, "rail": self.rail.name,
+                "fastsim": {"scheme": self.scheme, "bound": self.bound, "nx": self.nx,
+                            "ny": self.ny},
+                "max_contacts": self.max_contacts}
+
+
+
+def direct_model(table: Table) -> DirectModel:
+    """The direct path of ``table``: its profiles (SHA-256 verified), placement, material, FASTSIM.
+
+    Raises CheckError if a profile cannot be found or its file differs from the one the table
+    was built from (the check would then compare two different geometries).
+    """
+    a = table.attrs
+    profiles = {}
+    for kind in ("wheel", "rail"):
+        name = a[kind]
+        try:
+            p = load(name, kind=kind)
+        except Exception as exc:
+            raise CheckError(
+                f"table {table.path}: cannot load its {kind} profile {name!r}: {exc}"
+            ) from None
+        if p.sha256 != a[f"{kind}_sha256"]:
+            raise CheckError(
+                f"table {table.path} was built from {kind} {name!r} with sha256 "
+                f"{a[kind + '_sha256'][:16]}..., the profile found now ({p.source}) has "
+                f"{p.sha256[:16]}...: the profile changed since the build, the check would "
+                "compare different geometries (rebuild the table)"
+            )
+        profiles[kind] = p
+    mat = a["material"]
+    fs = a["fastsim"]
+    model = DirectModel(wheel=profiles["wheel"], rail=profiles["rail"],
+                        placement=Placement(**a["placement"]),
+                        material=Material(E=float(mat["E"]), nu=float(mat["nu"])),
+                        scheme=str(fs["scheme"]), bound=str(fs.get("bound", "parabolic")),
+                        nx=int(fs["nx"]), ny=int(fs["ny"]),
+                        max_contacts=int(a.get("max_contacts", table.nslot)))
+    return model
+
+
+def direct_forces(model: DirectModel, ty: float, roll: float, yaw: float, N: float, xi: float,
+                  eta: float, phi: float, mu: float) -> DirectForces:
+    """The direct path at one pose with the table's FASTSIM (scheme, bound, nx, ny):
+    `tablegen.mechanics.direct.contact_forces`, whose FASTSIM has the parabolic traction bound;
+    for a table of another bound the tangential forces of its loaded contacts are recomputed
+    with that bound (same semi-axes, loads, creepages and Kalker coefficients). Raises
+    ValueError where there is no Hertzian contact."""
+    d = contact_forces(model.wheel, model.rail, ty, roll, yaw, N, xi, eta, phi, mu,
+                       model.placement, model.material, nx=model.nx, ny=model.ny,
+                       scheme=model.scheme, max_contacts=model.max_contacts)
+    if model.bound == "parabolic" or d.N.size == 0:
+        return d
+    c = creep_coefficients(d.a / d.b, model.material.nu)
+    n = d.N.shape
+    Fx, Fy, Mz = fastsim(d.a, d.b, np.full(n, xi), np.full(n, eta), np.full(n, phi), d.N, mu,
+                         model.material.G, c.c11, c.c22, c.c23, nx=model.nx, ny=model.ny,
+                         scheme=model.scheme, bound=model.bound)
+    return replace(d, Fx=Fx, Fy=Fy, Mz=Mz)
+
+
+def stats(err: np.ndarray) -> dict[str, float | int | None]:
+    """{"max", "p99", "median", "n"} of the finite values of ``err`` (None when empty)."""
+    e = np.asarray(err, dtype=float).ravel()
+    e = e[np.isfinite(e)]
+    if e.size == 0:
+        return {"max": None, "p99": None, "median": None, "n": 0}
+    return {"max": float(e.max()), "p99": float(np.percentile(e, 99)),
+            "median": float(np.median(e)), "n": int(e.size)}
+
+
+def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: int,
+                at_nodes: bool = False) -> tuple[dict, list[dict], dict]:
+    """Section 1: creep table vs direct normalised FASTSIM. Returns (summary, worst, samples).
+
+    Random samples: a/b log-uniform over the table's range; the creepage magnitude mapped as
+    s = m/(m + c) uniform on (0, 1) (no slip to full sliding), the lateral share t uniform on
+    (0, 1), the spin share sigma uniform on (-1, 1), random signs (every octant, so the
+    symmetries are checked too).
+    """
+    t0 = time.perf_counter()
+    c = table.creep_scale
+    if at_nodes:
+        lab = table.log_ab[rng.integers(0, table.log_ab.size, n)]
+        ux, uy, uphi, _ = node_creepages(table, rng, np.exp(lab))
+    else:
+        lab = rng.uniform(table.log_ab[0], table.log_ab[-1], n)
+        ux, uy, uphi = creepages_at(rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n),
+                                  rng.uniform(-1.0, 1.0, n), np.exp(lab), c, rng)
+    ab = np.exp(lab)
+    got = table.creep(ab, ux, uy, uphi, outside="clamp")
+    fx, fy, mz = fastsim_normalised_batch(ux, uy, uphi, ab, model.nx, model.ny, model.scheme,
+                                          model.bound)
+    ef = np.hypot(got.fx - fx, got.fy - fy)
+    em = np.abs(got.mz - mz)
+    m = np.abs(ux) + np.abs(uy) + np.abs(uphi)
+    s_map = np.where(np.isfinite(m), m / (m + c), 1.0)
+    sigma = np.where(m > 0, uphi / np.where(m > 0, m, 1.0), 0.0)
+    order = np.argsort(-ef)[:NWORST]
+    worst = [{"section": "creep", "error": float(ef[k]),
+              "inputs": {"a_over_b": float(ab[k]), "ux": float(ux[k]), "uy": float(uy[k]),
+                         "uphi": float(uphi[k]), "s": float(s_map[k])},
+              "table": {"fx": float(got.fx[k]), "fy": float(got.fy[k]), "mz": float(got.mz[k])},
+              "direct": {"fx": float(fx[k]), "fy": float(fy[k]), "mz": float(mz[k])}}
+             for k in order]
+    samples = {"a_over_b": ab.tolist(), "s": s_map.tolist(), "sigma": sigma.tolist(),
+               "error": ef.tolist(), "mz_error": em.tolist()}
+    summary = {"force": stats(ef), "mz": stats(em), "seconds": time.perf_counter() - t0}
+    return summary, worst, samples
+
+
+def _match(dw: np.ndarray, dr: np.ndarray, tw: np.ndarray, tr: np.ndarray) -> list[tuple[int, int]]:
+    """Greedy nearest matching of direct (dw, dr) and table (tw, tr) contacts within MATCH_TOL."""
+    di = np.flatnonzero(np.isfinite(dw))
+    ti = np.flatnonzero(np.isfinite(tw))
+    if di.size == 0 or ti.size == 0:
+        return []
+    cost = np.abs(dw[di][:, None] - tw[ti][None, :]) + np.abs(dr[di][:, None] - tr[ti][None, :])
+    pairs = []
+    used_d, used_t = set(), set()
+    for flat in np.argsort(cost, axis=None):
+        i, j = np.unravel_index(flat, cost.shape)
+        if cost[i, j] > MATCH_TOL:
+            break
+        if i in used_d or j in used_t:
+            continue
+        used_d.add(i)
+        used_t.add(j)
+        pairs.append((int(di[i]), int(ti[j])))
+    return pairs
+
+
+def check_pose(table: Table, model: DirectModel, ty: np.ndarray, roll: np.ndarray,
+               yaw: np.ndarray, section: str = "pose") -> tuple[dict, list[dict]]:
+    """Section 2 on the given poses: pose table vs direct search + Hertz + Kalker."""
+    t0 = time.perf_counter()
+    n = ty.size
+    errs: dict[str, list[float]] = {k: [] for k in POSE_ERROR_FIELDS}
+    where: list[tuple[int, int, int]] = []
+    counts = {"n_poses": int(n), "n_direct": 0, "n_table": 0, "unmatched_direct": 0,
+              "unmatched_table": 0, "poses_disagree": 0}
+    if n:
+        d = pose_contacts(model.wheel, model.rail, ty, roll, yaw, model.placement,
+                          model.material, model.max_contacts)
+        g = table.geometry(ty, roll, yaw, outside="clamp")
+        for k in range(n):
+            dmask = np.isfinite(d["k_hertz"][k])
+            tmask = g["valid"][k]
+            pairs = _match(np.where(dmask, d["y_wheel"][k], np.nan), d["y_rail"][k],
+                           np.where(tmask, g["y_wheel"][k], np.nan), g["y_rail"][k])
+            nd, nt = int(dmask.sum()), int(tmask.sum())
+            counts["n_direct"] += nd
+            counts["n_table"] += nt
+            counts["unmatched_direct"] += nd - len(pairs)
+            counts["unmatched_table"] += nt - len(pairs)
+            counts["poses_disagree"] += int(nd != len(pairs) or nt != len(pairs))
+            for i, j in pairs:
+                where.append((k, i, j))
+                for name, (_, rel) in POSE_ERROR_FIELDS.items():
+                    tv, dv = g[name][k, j], d[name][k, i]
+                    errs[name].append(abs(tv / dv - 1.0) if rel else abs(tv - dv))
+    fields = {name: {**stats(np.array(v)), "unit": POSE_ERROR_FIELDS[name][0]}
+              for name, v in errs.items()}
+    worst = []
+    if where:
+        eg = np.array(errs["gamma"])
+        for m in np.argsort(-eg)[:NWORST]:
+            k, i, j = where[m]
+            worst.append({"section": section, "error": float(eg[m]), "unit": "rad",
+                          "inputs": {"ty": float(ty[k]), "roll": float(roll[k]),
+                                     "yaw": float(yaw[k])},
+                          "table": {f: float(g[f][k, j]) for f in ("gamma", "y_wheel", "gap")},
+                          "direct": {f: float(d[f][k, i]) for f in ("gamma", "y_wheel", "gap")}})
+    return {"fields": fields, **counts, "seconds": time.perf_counter() - t0}, worst
+
+
+def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
+                     ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray,
+                     progress: bool = False, section: str = "end_to_end"
+                     ) -> tuple[dict, list[dict], dict]:
+    """Section 3 on the given poses with random load, friction and creepages (module doc)."""
+    t0 = time.perf_counter()
+    n = ty.size
+    N = rng.uniform(*LOAD_RANGE, n)
+    mu = rng.uniform(*MU_RANGE, n)
+    xi = signed_log_uniform(rng, *CREEP_RANGE, n)
+    eta = signed_log_uniform(rng, *CREEP_RANGE, n)
+    phi = signed_log_uniform(rng, *SPIN_RANGE, n)
+    ab_lo, ab_hi = math.exp(table.log_ab[0]), math.exp(table.log_ab[-1])
+    err, err_w, err_n, err_out, rows = [], [], [], [], []
+    unmatched = 0
+    no_direct = 0
+    if n:
+        res = table.forces(ty, roll, yaw, xi[:, None], eta[:, None], phi[:, None], mu[:, None],
+                           N=N, outside="clamp")
+        geo = table.geometry(ty, roll, yaw, outside="clamp")
+    from tqdm.auto import tqdm
+
+    for k in tqdm(range(n), desc=f"check {section}", disable=not progress, unit="pose"):
+        try:
+            d = direct_forces(model, float(ty[k]), float(roll[k]), float(yaw[k]), float(N[k]),
+                              float(xi[k]), float(eta[k]), float(phi[k]), float(mu[k]))
+        except ValueError:
+            no_direct += 1
+            continue
+        on = res["valid"][k] & (res["N"][k] > 0)
+        tw = np.where(on, geo["y_wheel"][k], np.nan)
+        pairs = _match(d.y_wheel, d.y_rail, tw, geo["y_rail"][k])
+        md = {i for i, _ in pairs}
+        mt = {j for _, j in pairs}
+        items = [(i, j) for i, j in pairs]
+        items += [(i, None) for i in range(d.N.size) if i not in md]
+        items += [(None, j) for j in np.flatnonzero(on) if j not in mt]
+        for i, j in items:
+            Fd = (d.Fx[i], d.Fy[i]) if i is not None else (0.0, 0.0)
+            Nd = d.N[i] if i is not None else 0.0
+            Ft = (res["Fx"][k, j], res["Fy"][k, j]) if j is not None else (0.0, 0.0)
+            Nt = res["N"][k, j] if j is not None else 0.0
+            e = math.hypot(Ft[0] - Fd[0], Ft[1] - Fd[1]) / (mu[k] * max(Nd, Nt))
+            outside = False
+            if j is not None:
+                r_ab = res["a"][k, j] / res["b"][k, j]
+                outside = bool(res["creep_outside"][k, j]) or not (ab_lo <= r_ab <= ab_hi)
+            if i is not None:
+                r_ab = d.a[i] / d.b[i]
+                outside = outside or not (ab_lo <= r_ab <= ab_hi)
+            if i is None or j is None:
+                unmatched += 1
+            if outside:
+                err_out.append(e)
+                continue
+            err.append(e)
+            err_w.append(e * max(Nd, Nt) / N[k])
+            err_n.append(abs(Nt - Nd) / N[k])
+            rows.append({"section": section, "error": e, "matched": i is not None and j is not None,
+                         "inputs": {"ty": float(ty[k]), "roll": float(roll[k]),
+                                    "yaw": float(yaw[k]), "N": float(N[k]), "mu": float(mu[k]),
+                                    "xi": float(xi[k]), "eta": float(eta[k]),
+                                    "phi": float(phi[k])},
+                         "table": _force_dict(res, k, j, geo),
+                         "direct": _direct_dict(d, i)})
+    e = np.array(err)
+    worst = [rows[m] for m in np.argsort(-e)[:NWORST]] if rows else []
+    samples = {"ty": [r["inputs"]["ty"] for r in rows], "roll": [r["inputs"]["roll"] for r in rows],
+               "yaw": [r["inputs"]["yaw"] for r in rows], "error": err}
+    summary = {"force": stats(e), "force_wheel": stats(np.array(err_w)),
+               "normal": stats(np.array(err_n)), "n_poses": int(n),
+               "unmatched": unmatched, "outside_creep_range": stats(np.array(err_out)),
+               "no_direct_contact": no_direct, "seconds": time.perf_counter() - t0}
+    return summary, worst, samples
+
+
+def _force_dict(res: dict, k: int, j: int | None, geo: dict) -> dict | None:
+    if j is None:
+        return None
+    return {"Fx": float(res["Fx"][k, j]), "Fy": float(res["Fy"][k, j]),
+            "N": float(res["N"][k, j]), "gamma": float(res["gamma"][k, j]),
+            "y_wheel": float(geo["y_wheel"][k, j]),
+            "a_over_b": float(res["a"][k, j] / res["b"][k, j])}
+
+
+def _direct_dict(d, i: int | None) -> dict | None:
+    if i is None:
+        return None
+    return {"Fx": float(d.Fx[i]), "Fy": float(d.Fy[i]), "N": float(d.N[i]),
+            "gamma": float(d.gamma[i]), "y_wheel": float(d.y_wheel[i]),
+            "a_over_b": float(d.a[i] / d.b[i])}
