@@ -12,8 +12,8 @@ import numpy as np
 from tablegen.contact.wheelset import FLANGE_ANGLE, WheelsetFunctions
 from tablegen.extras import require
 
-Figure = require("matplotlib.figure", "plot", "figures").Figure
-FigureCanvasAgg = require("matplotlib.backends.backend_agg", "plot", "figures").FigureCanvasAgg
+Figure = require("matplotlib.figure", "plot", "drawing figures").Figure
+FigureCanvasAgg = require("matplotlib.backends.backend_agg", "plot", "drawing figures").FigureCanvasAgg
 
 __all__ = [
     "plot_check_errors",

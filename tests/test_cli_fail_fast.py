@@ -12,7 +12,7 @@ try:
     main({args!r}, standalone_mode=False)
 except Exception as exc:
     print(type(exc).__name__, exc)
-heavy = sorted(m for m in ('numba', 'tablegen.build', 'lookup.kernels') if m in sys.modules)
+heavy = sorted(m for m in ('numba', 'tablegen.table.build', 'lookup.kernels') if m in sys.modules)
 print('heavy', heavy)
 """
 
@@ -36,5 +36,5 @@ def test_build_refuses_an_existing_table_without_loading_the_builder(tmp_path):
     args = ["build", "S1002", "UIC60", "--quick", "--out", str(out)]
     res = subprocess.run([sys.executable, "-c", _CODE.format(args=args)], capture_output=True,
                          text=True, cwd=tmp_path)
-    assert "exists and is incomplete" in res.stdout, res.stdout + res.stderr
+    assert "an incomplete table exists" in res.stdout, res.stdout + res.stderr
     assert "heavy []" in res.stdout, res.stdout
