@@ -12,8 +12,9 @@ import numpy as np
 from tablegen.contact.wheelset import FLANGE_ANGLE, WheelsetFunctions
 from tablegen.extras import require
 
-Figure = require("matplotlib.figure", "plot", "drawing figures").Figure
-FigureCanvasAgg = require("matplotlib.backends.backend_agg", "plot", "drawing figures").FigureCanvasAgg
+_FIGURES = "drawing figures"
+Figure = require("matplotlib.figure", "plot", _FIGURES).Figure
+FigureCanvasAgg = require("matplotlib.backends.backend_agg", "plot", _FIGURES).FigureCanvasAgg
 
 __all__ = [
     "plot_check_errors",
