@@ -3,10 +3,9 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-# numba's on-disk cache does not notice changes in the modules a cached function calls (an
-# inlined lookup kernel inside examples/, say): key the cache folder on all the sources.
-CACHE_KEY := $(shell cat constraints.txt lookup/*.py tablegen/*.py tablegen/contact/*.py examples/*.py 2>/dev/null | sha1sum | cut -c1-12)
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(CACHE_KEY)
+# numba's on-disk cache does not notice changes in the modules a cached function calls: the
+# tests (tests/conftest.py) and the tablegen CLI key its folder on all the sources themselves,
+# .numba_cache/<key> (lookup/numba_cache.py, the one place; an exported NUMBA_CACHE_DIR wins).
 
 .PHONY: install test test-all demo bench lint lock clean
 

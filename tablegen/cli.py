@@ -2,7 +2,10 @@
 
 import click
 
+from lookup.numba_cache import use_keyed_cache
 from tablegen import __version__
+
+use_keyed_cache()  # before the commands import numba (make demo, make bench)
 
 
 class _Group(click.Group):

@@ -2,28 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
-import os
 from pathlib import Path
 
 import pytest
 
-_ROOT = Path(__file__).resolve().parents[1]
+from lookup.numba_cache import use_keyed_cache
 
-
-def _source_key() -> str:
-    """Hash of the sources numba compiles: its on-disk cache does not notice a change in a
-    module that a cached function calls, so the cache folder is keyed on all of them and on the
-    pinned versions (the Makefile does the same)."""
-    h = hashlib.sha1()
-    for pattern in ("constraints.txt", "lookup/*.py", "tablegen/*.py", "tablegen/contact/*.py",
-                    "examples/*.py"):
-        for path in sorted(_ROOT.glob(pattern)):
-            h.update(path.read_bytes())
-    return h.hexdigest()[:12]
-
-
-os.environ.setdefault("NUMBA_CACHE_DIR", str(_ROOT / ".numba_cache" / _source_key()))
+use_keyed_cache()  # before numba is imported: .numba_cache/<key of the sources>
 
 
 @pytest.fixture(scope="session")
