@@ -6,7 +6,9 @@ Depends on numpy, numba, zarr and h5py only; never imports tablegen.
     table = open_table("tables/S1002_UIC60.zarr")
     res = table.forces(ty, roll, yaw, xi, eta, phi, mu=0.3, N=80e3)
 
-Numba users: `lookup.kernels` (functions taking ``table.kernel_args()``). Importing the package
+Numba users: `lookup.kernels` (functions taking ``table.kernel_args()``: the per-point API of
+`lookup.points`, the batch kernels of `lookup.pipelines`, the contact physics of
+`lookup.physics`; the packed layout in `lookup.layout`). Importing the package
 imports nothing heavy: the names below load their modules (and numba) on first access, so that
 ``lookup.format`` alone (reading a table's attributes) stays a numpy-only import.
 """
@@ -31,8 +33,8 @@ _WHERE = {
     "open_table": "lookup.table",
 }
 
-_SUBMODULES = ("cabi", "format", "inline_math", "intrinsics", "kernels", "kinematics",
-               "similarity", "table")
+_SUBMODULES = ("cabi", "format", "inline_math", "interp", "kernels", "kinematics", "layout",
+               "numba_cache", "physics", "pipelines", "points", "similarity", "table")
 
 __all__ = ["FORMAT_VERSION", "CreepResult", "OutsideTableError", "Table", "TableError",
            "creepages", "open_table"]

@@ -1,6 +1,6 @@
 """C ABI of the runtime: the single-query kernels as numba ``cfunc``s a C host calls by pointer.
 
-The packed table (`lookup.kernels`, ``Table.kernel_args()``) is one C-contiguous float64 block,
+The packed table (`lookup.layout`, ``Table.kernel_args()``) is one C-contiguous float64 block,
 so a host needs only a ``const double *`` to it and the three function addresses:
 
     import lookup, lookup.cabi
@@ -12,7 +12,7 @@ so a host needs only a ``const double *`` to it and the three function addresses
 The C declarations (typedefs of the three function pointers, the column indices and the error
 code) are `C_HEADER`, shipped as ``lookup/lookup.h`` (`HEADER_PATH`; ``python -m lookup.cabi``
 rewrites it). The functions wrap `creep_point`, `geometry_point` and `forces_point` of
-`lookup.kernels` and nothing else: units, frames, the right-wheel mirror, interpolation and the
+`lookup.points` and nothing else: units, frames, the right-wheel mirror, interpolation and the
 out-of-range rules are theirs (and docs/CONVENTIONS.md). They hold no state and allocate nothing
 (work arrays are the caller's), need no GIL and may run on several threads at once; the code
 lives as long as this module stays imported. Like the kernels they do not validate inputs:
@@ -20,17 +20,16 @@ finite pose and creepages (reduced creepages may be +-inf), ``a_over_b > 0``, ``
 ``load >= 0`` with a total load. Each first checks the packed layout (version word and field
 count) and returns `ERR_LAYOUT` without touching its outputs if it is not this module's.
 
-Cached by numba, keyed on the sources of lookup/ (`_source_key`: numba's own key would miss a
-changed kernel); nothing is compiled at import, the first `addresses()` call compiles for about
-half a minute. Compiled with numpy's error model (a division by zero gives inf/NaN as in C: a
-``cfunc`` cannot raise, it would print the exception and return an undefined value); on valid
-input the results are those of the Python API bit for bit (tests/test_cabi.py).
+Cached by numba, keyed on the sources (`lookup.numba_cache.source_key`: numba's own key would
+miss a changed kernel); nothing is compiled at import, the first `addresses()` call compiles
+for about half a minute. Compiled with numpy's error model (a division by zero gives inf/NaN as
+in C: a ``cfunc`` cannot raise, it would print the exception and return an undefined value); on
+valid input the results are those of the Python API bit for bit (tests/test_cabi.py).
 """
 
 from __future__ import annotations
 
 import functools
-import hashlib
 import sys
 from pathlib import Path
 
@@ -39,7 +38,7 @@ import numpy as np
 from numba import types
 
 from lookup.format import FORCES_NFIELD, POSE_FIELD_NAMES
-from lookup.kernels import (
+from lookup.layout import (
     FORCE_FIELDS,
     H_LENGTH,
     H_NFIELD,
@@ -51,16 +50,15 @@ from lookup.kernels import (
     NRESULTANT,
     PACK_VERSION,
     RESULTANT_FIELDS,
-    creep_point,
-    forces_point,
-    geometry_point,
 )
+from lookup.numba_cache import source_key
+from lookup.points import creep_point, forces_point, geometry_point
 
 # (and lookup_creep, lookup_geometry, lookup_forces: the cfuncs, compiled on first access)
 __all__ = ["C_HEADER", "ERR_LAYOUT", "HEADER_PATH", "addresses", "functions", "write_header"]
 
 #: Return code of every function when ``pk`` is not a packed table of this layout (its version
-#: word differs from `lookup.kernels.PACK_VERSION` or its field count from ``NFIELD``).
+#: word differs from `lookup.layout.PACK_VERSION` or its field count from ``NFIELD``).
 ERR_LAYOUT = -1
 #: The header file shipped with the package (same text as `C_HEADER`).
 HEADER_PATH = Path(__file__).with_name("lookup.h")
@@ -87,22 +85,15 @@ def _table(pk_ptr):
     return numba.carray(pk_ptr, int(head[H_LENGTH])), True
 
 
-def _source_key() -> str:
-    """SHA-1 of the runtime's sources (lookup/*.py). numba's cache notices a change of this
-    file only, not of the kernels the cfuncs inline; the key, a closure constant of each cfunc
-    and so part of numba's cache index key, makes a changed kernel recompile them."""
-    h = hashlib.sha1()
-    for path in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(path.name.encode() + b"\0" + path.read_bytes())
-    return h.hexdigest()
-
-
 def _compile(key: str):
-    """Compile (or load from numba's cache, see `_source_key`) the three cfuncs."""
+    """Compile (or load from numba's cache) the three cfuncs. numba's cache notices a change
+    of this file only, not of the kernels the cfuncs inline; ``key``
+    (`lookup.numba_cache.source_key`), a closure constant of each cfunc and so part of numba's
+    cache index key, makes a changed kernel recompile them."""
 
     @numba.cfunc(_SIG_CREEP, **_OPTIONS)
     def lookup_creep(pk_ptr, a_over_b, ux, uy, uphi, out_ptr):
-        """`lookup.kernels.creep_point`: ``out3`` = (fx, fy, mz); returns 1 if a/b was
+        """`lookup.points.creep_point`: ``out3`` = (fx, fy, mz); returns 1 if a/b was
         clamped."""
         key  # noqa: B018 (the cache key)
         pk, ok = _table(pk_ptr)
@@ -117,7 +108,7 @@ def _compile(key: str):
 
     @numba.cfunc(_SIG_GEOMETRY, **_OPTIONS)
     def lookup_geometry(pk_ptr, ty, roll, yaw, right, nan_outside, out_ptr, valid_ptr):
-        """`lookup.kernels.geometry_point`: ``out`` (nslot, NFIELD), ``valid`` (nslot); returns
+        """`lookup.points.geometry_point`: ``out`` (nslot, NFIELD), ``valid`` (nslot); returns
         1 if the pose was clamped."""
         key  # noqa: B018 (the cache key)
         pk, ok = _table(pk_ptr)
@@ -133,7 +124,7 @@ def _compile(key: str):
     def lookup_forces(pk_ptr, ty, roll, yaw, xi_ptr, eta_ptr, phi_ptr, mu_ptr, load,
                       load_is_approach, right, nan_outside, geo_ptr, valid_ptr, out_ptr, res_ptr,
                       creep_outside_ptr):
-        """`lookup.kernels.forces_point`; returns 1 if the pose was clamped."""
+        """`lookup.points.forces_point`; returns 1 if the pose was clamped."""
         key  # noqa: B018 (the cache key)
         pk, ok = _table(pk_ptr)
         if not ok:
@@ -158,7 +149,7 @@ _NAMES = ("lookup_creep", "lookup_geometry", "lookup_forces")
 def functions() -> dict[str, numba.core.ccallback.CFunc]:
     """The cfuncs by name (numba ``CFunc``: ``.address``, ``.ctypes``; C types in `C_HEADER`),
     compiled or loaded from the cache on the first call, not at import."""
-    return dict(zip(_NAMES, _compile(_source_key()), strict=True))
+    return dict(zip(_NAMES, _compile(source_key()), strict=True))
 
 
 def addresses() -> dict[str, int]:
@@ -193,7 +184,7 @@ def _c_header() -> str:
         " * lookup.cabi.addresses() and the table from Table.kernel_args().ctypes.data (a",
         " * read-only float64 block; keep the Python table and lookup.cabi alive while C uses",
         " * them). SI throughout (m, rad, N, 1/m). Frames, signs and the right-wheel mirror:",
-        " * lookup/kernels.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL",
+        " * lookup/points.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL",
         " * and do not validate input (finite pose and creepages, a_over_b > 0, mu >= 0, a total",
         " * load >= 0). Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT (outputs",
         " * untouched) when pk is not a packed table of this layout. Booleans are unsigned char",
@@ -202,7 +193,7 @@ def _c_header() -> str:
         "#ifndef LOOKUP_H",
         "#define LOOKUP_H",
         "",
-        "/* packed table (lookup.kernels): header words, read with (long)pk[LOOKUP_H_...] */",
+        "/* packed table (lookup.layout): header words, read with (long)pk[LOOKUP_H_...] */",
         f"#define LOOKUP_PACK_VERSION {PACK_VERSION}",
         f"#define LOOKUP_HEADER {HEADER}",
         f"#define LOOKUP_H_VERSION {H_VERSION}",
@@ -212,8 +203,8 @@ def _c_header() -> str:
         f"#define LOOKUP_ERR_LAYOUT ({ERR_LAYOUT})",
         "",
         "/* columns: NFIELD pose fields (lookup.format.POSE_FIELD_NAMES), NFORCE per-contact",
-        " * outputs (lookup.kernels.FORCE_FIELDS), NRESULTANT per-pose outputs",
-        " * (lookup.kernels.RESULTANT_FIELDS) */",
+        " * outputs (lookup.layout.FORCE_FIELDS), NRESULTANT per-pose outputs",
+        " * (lookup.layout.RESULTANT_FIELDS) */",
         f"#define LOOKUP_NFIELD {NFIELD}",
         f"#define LOOKUP_NFORCE {NFORCE}",
         f"#define LOOKUP_NRESULTANT {NRESULTANT}",
@@ -226,14 +217,14 @@ def _c_header() -> str:
         "static inline long lookup_slot_count(const double *pk) "
         "{ return (long)pk[LOOKUP_H_NSLOT]; }",
         "",
-        "/* Normalised FASTSIM forces from the creep table (lookup.kernels.creep_point).",
+        "/* Normalised FASTSIM forces from the creep table (lookup.points.creep_point).",
         " * a_over_b ellipse ratio (-); ux, uy, uphi reduced creepages (-, unbounded,",
         " * lookup/similarity.py). out3 = (fx, fy, mz): fx = Fx/(mu N), fy = Fy/(mu N),",
         " * mz = Mz/(mu N sqrt(ab)). Returns 1 when ln(a/b) left the table's range (clamped). */",
         "typedef int (*lookup_creep_fn)(const double *pk, double a_over_b, double ux, double uy,",
         "                               double uphi, double *out3);",
         "",
-        "/* Per-slot pose fields at one pose (lookup.kernels.geometry_point). ty (m), roll, yaw",
+        "/* Per-slot pose fields at one pose (lookup.points.geometry_point). ty (m), roll, yaw",
         " * (rad): wheelset pose; right != 0: the right wheel (table read at -ty, -roll, -yaw,",
         " * y_contact returned in the track frame). out [nslot][LOOKUP_NFIELD] (NaN in invalid",
         " * slots), valid [nslot]. nan_outside != 0: a pose outside the table gives no valid slot.",
@@ -242,7 +233,7 @@ def _c_header() -> str:
         "                                  int right, int nan_outside, double *out,",
         "                                  unsigned char *valid);",
         "",
-        "/* Contact forces of one wheel at one pose (lookup.kernels.forces_point). xi, eta (-),",
+        "/* Contact forces of one wheel at one pose (lookup.points.forces_point). xi, eta (-),",
         " * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal",
         " * load (N, multi-Hertzian sharing) or, with load_is_approach != 0, the common approach",
         " * (m). geo [nslot][LOOKUP_NFIELD]: work (the first LOOKUP_FORCES_NFIELD columns of the",

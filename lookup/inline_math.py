@@ -25,7 +25,7 @@ import math
 
 import numba
 
-from lookup.intrinsics import bits_to_float, float_to_bits
+from lookup._intrinsics import bits_to_float, float_to_bits
 
 _B1 = 715094163  # (1023 - 1023/3 - 0.03306235651) * 2**20: the exponent bias after dividing by 3
 _B2 = 696219795  # the same for subnormals scaled by 2**54: (1023 - 1023/3 - 54/3 - 0.03306...)

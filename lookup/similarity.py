@@ -44,6 +44,13 @@ linear regime the forces are ``m`` times a function that is linear in ``t`` and 
 on each side of ``sigma = 0``, which multilinear interpolation reproduces. The ``s = 1`` nodes
 are evaluated at ``m = SLIDING_MAGNITUDE``, where FASTSIM saturates every element.
 
+Spin convention: at every public boundary (:func:`reduced_creepages`,
+:func:`hertz_reduced_creepages`, :func:`creep_coordinates`, :func:`creep_from_coordinates`,
+``Table.creep``, `lookup.points.creep_point`, the C ABI's ``lookup_creep``, the direct FASTSIM)
+the spin is the unweighted ``uphi`` of FASTSIM; the weighted ``w = uphi sqrt(a/b)`` is a table
+coordinate only, taken by :func:`weighted_coordinates` and returned by
+:func:`hertz_weighted_creepages` (the forces kernels' shortcut).
+
 All functions are numba ``njit`` on floats (callable from user numba code); they do not
 validate input.
 """
@@ -52,8 +59,9 @@ import math
 
 import numba
 
-__all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages", "creep_coordinates",
-           "weighted_coordinates", "creep_from_coordinates", "SLIDING_MAGNITUDE"]
+__all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages",
+           "hertz_weighted_creepages", "creep_coordinates", "weighted_coordinates",
+           "creep_from_coordinates", "SLIDING_MAGNITUDE"]
 
 
 @numba.njit(cache=True)
@@ -115,19 +123,42 @@ def hertz_reduced_creepages(
     eta: float,
     phi: float,
 ) -> tuple[float, float, float]:
-    """Reduced creepages ``(ux, uy, w)`` of a Hertzian contact, as the creep table takes them.
+    """Reduced creepages ``(ux, uy, uphi)`` of a Hertzian contact, the spin unweighted: what
+    ``Table.creep``, `lookup.points.creep_point` and `tablegen.fastsim` take.
 
-    :func:`reduced_creepages` with the :func:`flexibilities` and ``p0 = 3 N / (2 pi a b)``,
-    and the spin weighted, ``w = uphi sqrt(a/b)`` (:func:`weighted_coordinates`); the algebra
-    leaves one division (the sqrt(a/b) of L3 and of the weight cancel). The one map of both
-    paths: `lookup.kernels` (table) and `tablegen.fastsim.fastsim` (direct, which divides w
-    by sqrt(a/b) again):
+    :func:`reduced_creepages` with the :func:`flexibilities` and ``p0 = 3 N / (2 pi a b)``:
 
         ux = pi G a b c11 xi / (4 mu N),   uy = pi G a b c22 eta / (4 mu N),
-        w  = 8 G a b^2 c23 phi / (3 mu N).
+        uphi = 8 G a b^2 c23 phi / (3 mu N sqrt(a/b)),
 
+    computed as :func:`hertz_weighted_creepages` divided by sqrt(a/b) (the direct path's map
+    and the forces kernels' agree to the rounding of that division).
     ``a, b`` (m), ``N`` normal load (N, > 0), ``mu`` (-, > 0), ``G`` (Pa), ``c_ij`` (-),
     ``xi, eta`` (-), ``phi`` (1/m).
+    """
+    ux, uy, w = hertz_weighted_creepages(a, b, N, mu, G, c11, c22, c23, xi, eta, phi)
+    return ux, uy, w / math.sqrt(a / b)
+
+
+@numba.njit(cache=True)
+def hertz_weighted_creepages(
+    a: float,
+    b: float,
+    N: float,
+    mu: float,
+    G: float,
+    c11: float,
+    c22: float,
+    c23: float,
+    xi: float,
+    eta: float,
+    phi: float,
+) -> tuple[float, float, float]:
+    """:func:`hertz_reduced_creepages` with the spin weighted, ``(ux, uy, w)``,
+    ``w = uphi sqrt(a/b) = 8 G a b^2 c23 phi / (3 mu N)``: the input of
+    :func:`weighted_coordinates` (the forces kernels' path: the sqrt(a/b) of L3 and of the
+    weight cancel, which leaves one division). Not the input of ``Table.creep`` or
+    `lookup.points.creep_point`, which take the unweighted spin.
     """
     k = G * a * b / (mu * N)
     return (0.25 * math.pi * c11 * k) * xi, (0.25 * math.pi * c22 * k) * eta, \

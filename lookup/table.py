@@ -20,7 +20,7 @@ right (Fy_track, Fz_track) = Fy (cos g, -sin g) + N (sin g, cos g).
 Interpolation: trilinear per slot over valid corners, a slot is valid where the weight of its
 valid corners is >= 1/2, or, where no slot reaches 1/2 (a contact changing slot inside a cell),
 the slot of largest weight (values re-weighted over those corners; two contacts never blended);
-creep table quadrilinear with the symmetries (`lookup.kernels`). Both are exact at nodes; the
+creep table quadrilinear with the symmetries (`lookup.interp`). Both are exact at nodes; the
 runtime holds the creep forces in float32 (half the memory traffic of a random query), so its
 nodes are the file's values rounded to float32 (2**-24 relative, far below the table's
 interpolation error); ``Table.F`` is that float32 array.
@@ -44,7 +44,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from lookup import format as fmt
-from lookup import kernels
+from lookup import layout, pipelines, points
 from lookup.format import OutsideTableError, TableError
 
 _POLICIES = ("raise", "clamp", "nan")
@@ -105,7 +105,7 @@ def _check_axis(name: str, axis: np.ndarray, where: str) -> np.ndarray:
 def _kalker_arrays(arrays: dict[str, np.ndarray], where: str) -> tuple[np.ndarray, np.ndarray]:
     """The kalker/ group: its uniform ln(a/b) axis and c11, c22, c23 (n, 3), checked."""
     x = _check_axis("kalker/log_ab", arrays[fmt.kalker_path("log_ab")], where)
-    if x.size < 2 or kernels.inv_step(x) == 0.0:
+    if x.size < 2 or layout.inv_step(x) == 0.0:
         raise TableError(f"{where}: kalker/log_ab must be uniform with two nodes at least")
     c = np.stack([np.asarray(arrays[fmt.kalker_path(n)], dtype=np.float64)
                   for n in fmt.KALKER_ARRAYS], axis=-1)
@@ -204,12 +204,12 @@ class Table:
         self.G = float(self.attrs["material"]["G"])
         if not self.G > 0:
             raise TableError(f"{where}: material G = {self.G!r} Pa must be positive")
-        if self.nslot > kernels.MAX_SLOTS:
-            raise TableError(f"{where}: {self.nslot} slots, the runtime holds {kernels.MAX_SLOTS}")
-        self._pk = kernels.pack(self.ty, self.roll, self.yaw, values, valid != 0, self.log_ab,
+        if self.nslot > layout.MAX_SLOTS:
+            raise TableError(f"{where}: {self.nslot} slots, the runtime holds {layout.MAX_SLOTS}")
+        self._pk = layout.pack(self.ty, self.roll, self.yaw, values, valid != 0, self.log_ab,
                                 self.s, self.t, self.sigma, F, self.creep_scale, self.G,
                                 self.kalker_log_ab, self.kalker_c)
-        parts = kernels.unpack(self._pk)
+        parts = layout.unpack(self._pk)
         self.pose_valid: np.ndarray = parts["valid"]  # (ty, roll, yaw, slot) bool
         self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, as in the block
 
@@ -217,12 +217,12 @@ class Table:
     def pose_values(self) -> np.ndarray:
         """The pose fields (ty, roll, yaw, slot, field) in `lookup.format.POSE_FIELD_NAMES`
         order, as packed (a new array from the block's two record blocks on each call)."""
-        return kernels.unpack(self._pk)["values"]
+        return layout.unpack(self._pk)["values"]
 
     # -- plain data for numba ------------------------------------------------------------------
     def kernel_args(self) -> np.ndarray:
         """The table as the one packed float64 array the `lookup.kernels` functions take
-        (read-only; layout in `lookup.kernels`)."""
+        (read-only; layout in `lookup.layout`)."""
         return self._pk
 
     # -- summary -------------------------------------------------------------------------------
@@ -283,10 +283,10 @@ class Table:
         shape, (t, r, y) = _broadcast_poses(ty, roll, yaw)
         self._check_range(t, r, y, right, policy)
         n = t.size
-        out = np.empty((n, self.nslot, kernels.NFIELD))
+        out = np.empty((n, self.nslot, layout.NFIELD))
         valid = np.empty((n, self.nslot), dtype=np.bool_)
         flags = np.empty(n, dtype=np.bool_)
-        kernels.geometry_kernel(self._pk, t, r, y, right, policy == "nan", out, valid, flags)
+        pipelines.geometry_kernel(self._pk, t, r, y, right, policy == "nan", out, valid, flags)
         result = {
             name: out[:, :, i].reshape(shape + (self.nslot,))
             for i, name in enumerate(fmt.POSE_FIELD_NAMES)
@@ -324,10 +324,11 @@ class Table:
                            (lab < self.log_ab[0]) | (lab > self.log_ab[-1]))
         out = np.empty((ab.size, 3))
         flags = np.empty(ab.size, dtype=np.bool_)
-        kernels.creep_kernel(self._pk, ab, u1, u2, u3, out, flags)
+        pipelines.creep_kernel(self._pk, ab, u1, u2, u3, out, flags)
         if policy == "nan":
             out[flags] = np.nan
-        return CreepResult(*(out[:, i].reshape(shape) for i in range(3)), flags.reshape(shape))
+        cols = (layout.C_FX, layout.C_FY, layout.C_MZ)
+        return CreepResult(*(out[:, i].reshape(shape) for i in cols), flags.reshape(shape))
 
     def kalker(self, a_over_b: Any) -> dict[str, np.ndarray]:
         """Kalker's c11, c22, c23 (-) the forces use at ellipse ratio ``a_over_b`` (> 0): linear
@@ -338,7 +339,7 @@ class Table:
         ab = np.asarray(a_over_b, dtype=np.float64)
         _require(ab.ravel(), "a_over_b", lambda v: np.isfinite(v) & (v > 0), "finite and > 0")
         out = np.empty((ab.size, 3))
-        kernels.kalker_kernel(self._pk, np.log(ab).ravel(), out)
+        points.kalker_kernel(self._pk, np.log(ab).ravel(), out)
         return {name: out[:, i].reshape(ab.shape) for i, name in enumerate(fmt.KALKER_ARRAYS)}
 
     def forces(
@@ -361,7 +362,7 @@ class Table:
         broadcast to S + (nslot,); ``mu`` (-) friction, broadcast to S + (nslot,). Exactly one
         of ``N`` (total normal load of the wheel, N >= 0, shape S) or ``approach`` (common
         approach delta, m, shape S). Returns per contact (S + (nslot,)): the columns of
-        `lookup.kernels.FORCE_FIELDS` (Fx, Fy, Mz, N, a, b, p0, gamma, penetration, x/y/z
+        `lookup.layout.FORCE_FIELDS` (Fx, Fy, Mz, N, a, b, p0, gamma, penetration, x/y/z
         positions), ``valid``, ``creep_outside``; per pose (S): `RESULTANT_FIELDS`
         (Fx_track, Fy_track, Fz_track, N_total, approach) and ``outside``.
         """
@@ -387,31 +388,31 @@ class Table:
             _require(load, "load", np.isfinite, "finite")
             if N is not None:
                 _require(load, "N", lambda v: v >= 0, ">= 0")
-        out = np.empty((n, self.nslot, kernels.NFORCE))
-        res = np.empty((n, kernels.NRESULTANT))
+        out = np.empty((n, self.nslot, layout.NFORCE))
+        res = np.empty((n, layout.NRESULTANT))
         valid = np.empty((n, self.nslot), dtype=np.bool_)
         flags = np.empty(n, dtype=np.bool_)
         cflags = np.empty((n, self.nslot), dtype=np.bool_)
-        kernels.forces_kernel(self._pk, t, r, y, *per_contact, load, N is None, right,
+        pipelines.forces_kernel(self._pk, t, r, y, *per_contact, load, N is None, right,
                               policy == "nan", out, res, valid, flags, cflags)
         if cflags.any():
             bad = cflags & valid
             if policy == "raise":
                 k, s = np.argwhere(bad)[0]
-                ratio = out[k, s, 4] / out[k, s, 5]
+                ratio = out[k, s, layout.O_A] / out[k, s, layout.O_B]
                 raise OutsideTableError(
                     f"contact slot {s} of query {k}: a/b = {ratio:.6g} outside the creep "
                     f"table's [{np.exp(self.log_ab[0]):.6g}, {np.exp(self.log_ab[-1]):.6g}] "
                     "(use outside='clamp' or 'nan')"
                 )
             if policy == "nan":
-                out[bad, :3] = np.nan
-                res[bad.any(axis=1), :3] = np.nan
+                out[bad, layout.O_FX:layout.O_MZ + 1] = np.nan
+                res[bad.any(axis=1), layout.R_FX:layout.R_FZ + 1] = np.nan
         result = {
-            name: out[:, :, i].reshape(cshape) for i, name in enumerate(kernels.FORCE_FIELDS)
+            name: out[:, :, i].reshape(cshape) for i, name in enumerate(layout.FORCE_FIELDS)
         }
         result.update(
-            {name: res[:, i].reshape(shape) for i, name in enumerate(kernels.RESULTANT_FIELDS)}
+            {name: res[:, i].reshape(shape) for i, name in enumerate(layout.RESULTANT_FIELDS)}
         )
         result["valid"] = valid.reshape(cshape)
         result["creep_outside"] = cflags.reshape(cshape)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lookup.kernels import share_load
+from lookup.physics import share_load
 from tablegen.contact import search_batch
 from tablegen.fastsim import TABLE_NX, TABLE_NY, fastsim
 from tablegen.hertz import E_STEEL, NU_STEEL, hertz, hertz_constants

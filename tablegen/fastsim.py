@@ -335,10 +335,9 @@ def fastsim(
     _positive(a=a, b=b, N=N, mu=mu, G=G, c11=c11, c22=c22, c23=c23)
     _finite(xi=xi, eta=eta, phi=phi)
     u = np.empty((3, a.size))
-    for i in range(a.size):  # the runtime's map (its spin is weighted by sqrt(a/b): undone)
+    for i in range(a.size):  # the runtime's map
         u[:, i] = hertz_reduced_creepages(a[i], b[i], N[i], mu[i], G[i], c11[i], c22[i],
                                           c23[i], xi[i], eta[i], phi[i])
-    u[2] /= np.sqrt(a / b)
     fx, fy, mz = fastsim_normalised_batch(u[0], u[1], u[2], a / b, nx, ny, scheme, bound)
     mun = mu * N
     shape = arrs[0].shape

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lookup import cabi, kernels, open_table
+from lookup import cabi, layout, open_table
 from lookup.format import FORCES_NFIELD, POSE_FIELD_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -112,16 +112,16 @@ def test_header_defines_agree_with_the_python_constants():
     text = cabi.HEADER_PATH.read_text()
     defines = {m[1]: int(m[2]) for m in
                re.finditer(r"^#define (LOOKUP_\w+) \(?(-?\d+)\)?", text, re.M)}
-    scalars = {"PACK_VERSION": kernels.PACK_VERSION, "HEADER": kernels.HEADER,
-               "H_VERSION": kernels.H_VERSION, "H_NSLOT": kernels.H_NSLOT,
-               "H_NFIELD": kernels.H_NFIELD, "H_LENGTH": kernels.H_LENGTH,
-               "ERR_LAYOUT": cabi.ERR_LAYOUT, "NFIELD": kernels.NFIELD,
-               "NFORCE": kernels.NFORCE, "NRESULTANT": kernels.NRESULTANT,
+    scalars = {"PACK_VERSION": layout.PACK_VERSION, "HEADER": layout.HEADER,
+               "H_VERSION": layout.H_VERSION, "H_NSLOT": layout.H_NSLOT,
+               "H_NFIELD": layout.H_NFIELD, "H_LENGTH": layout.H_LENGTH,
+               "ERR_LAYOUT": cabi.ERR_LAYOUT, "NFIELD": layout.NFIELD,
+               "NFORCE": layout.NFORCE, "NRESULTANT": layout.NRESULTANT,
                "FORCES_NFIELD": FORCES_NFIELD}
     for name, value in scalars.items():
         assert defines.pop(f"LOOKUP_{name}") == value, name
-    for prefix, names in (("FIELD", POSE_FIELD_NAMES), ("FORCE", kernels.FORCE_FIELDS),
-                          ("RES", kernels.RESULTANT_FIELDS)):
+    for prefix, names in (("FIELD", POSE_FIELD_NAMES), ("FORCE", layout.FORCE_FIELDS),
+                          ("RES", layout.RESULTANT_FIELDS)):
         cols = {k: v for k, v in defines.items() if k.startswith(f"LOOKUP_{prefix}_")}
         assert cols == {f"LOOKUP_{prefix}_{n.upper()}": i for i, n in enumerate(names)}, prefix
         for k in cols:
@@ -158,7 +158,7 @@ def test_creep_from_c_equals_the_python_api(lib, table):
 def test_geometry_from_c_equals_the_python_api(lib, table, right, nan_outside):
     n, nslot = 300, table.nslot
     ty, roll, yaw = _poses(table, n, right, seed=21 + right)
-    out = np.full((n, nslot, kernels.NFIELD), -7.0)
+    out = np.full((n, nslot, layout.NFIELD), -7.0)
     valid = np.full((n, nslot), 9, dtype=np.uint8)
     flags = np.full(n, 9, dtype=np.uint8)
     rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(table.kernel_args()), n,
@@ -193,8 +193,8 @@ def test_forces_from_c_equals_the_python_api(lib, table, right, mode):
     else:
         load = np.where(rng.random(n) < 0.05, 0.0, rng.uniform(0.0, 1.2e5, n))
     nan_outside = mode == "nan"
-    out = np.full((n, nslot, kernels.NFORCE), -7.0)
-    res = np.full((n, kernels.NRESULTANT), -7.0)
+    out = np.full((n, nslot, layout.NFORCE), -7.0)
+    res = np.full((n, layout.NRESULTANT), -7.0)
     valid = np.full((n, nslot), 9, dtype=np.uint8)
     cflags = np.full((n, nslot), 9, dtype=np.uint8)
     flags = np.full(n, 9, dtype=np.uint8)
@@ -214,9 +214,9 @@ def test_forces_from_c_equals_the_python_api(lib, table, right, mode):
         bad = cflags.astype(bool) & valid.astype(bool)
         out[bad, :3] = np.nan
         res[bad.any(axis=1), :3] = np.nan
-    for i, name in enumerate(kernels.FORCE_FIELDS):
+    for i, name in enumerate(layout.FORCE_FIELDS):
         assert_same_bits(out[:, :, i], py[name], f"forces {name}")
-    for i, name in enumerate(kernels.RESULTANT_FIELDS):
+    for i, name in enumerate(layout.RESULTANT_FIELDS):
         assert_same_bits(res[:, i], py[name], f"resultant {name}")
     loaded = valid.astype(bool) & (out[:, :, 3] > 0) & (mu > 0)
     assert loaded.sum() > n // 4 and (out[:, :, 0][loaded] != 0).all()
@@ -225,21 +225,21 @@ def test_forces_from_c_equals_the_python_api(lib, table, right, mode):
 @pytest.mark.parametrize("word", ["H_VERSION", "H_NFIELD"])
 def test_a_foreign_layout_gives_the_error_code_and_leaves_outputs(lib, table, word):
     bad = table.kernel_args().copy()
-    bad[getattr(kernels, word)] += 1.0
+    bad[getattr(layout, word)] += 1.0
     ab, ux, uy, uphi = (np.ones(4) for _ in range(4))
     rc, out, flags = _run_creep(lib, bad, ab, ux, uy, uphi)
     assert rc == cabi.ERR_LAYOUT == -1
     assert (out == -7.0).all() and (flags == 9).all()
     nslot, z = table.nslot, np.zeros(4)
-    geo = np.full((4, nslot, kernels.NFIELD), -7.0)
+    geo = np.full((4, nslot, layout.NFIELD), -7.0)
     valid = np.full((4, nslot), 9, dtype=np.uint8)
     rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(bad), 4, _ptr(z), _ptr(z),
                           _ptr(z), 0, 0, _ptr(geo), _ptr(valid), _ptr(flags))
     assert rc == cabi.ERR_LAYOUT and (geo == -7.0).all() and (valid == 9).all()
     c = np.zeros((4, nslot))
     load = np.full(4, 1e4)
-    fout = np.full((4, nslot, kernels.NFORCE), -7.0)
-    res = np.full((4, kernels.NRESULTANT), -7.0)
+    fout = np.full((4, nslot, layout.NFORCE), -7.0)
+    res = np.full((4, layout.NRESULTANT), -7.0)
     rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(bad), 4, _ptr(z), _ptr(z),
                         _ptr(z), _ptr(c), _ptr(c), _ptr(c), _ptr(c), _ptr(load), 0,
                         0, 0, _ptr(fout), _ptr(res), _ptr(valid), _ptr(valid), _ptr(flags))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from lookup import kernels, open_table
+from lookup import layout, open_table
 from tablegen.check import (
     POSE_ERROR_FIELDS,
     CheckError,
@@ -39,10 +39,10 @@ def _with_creep_offset(table, offset: float):
     t = copy.copy(table)
     F = table.F.copy()
     F[..., 0] += offset
-    t._pk = kernels.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_valid,
+    t._pk = layout.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_valid,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
                          table.G, table.kalker_log_ab, table.kalker_c)
-    t.F = kernels.unpack(t._pk)["F"]
+    t.F = layout.unpack(t._pk)["F"]
     return t
 
 

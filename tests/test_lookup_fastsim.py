@@ -83,9 +83,10 @@ def test_forces_equal_dimensional_fastsim_at_a_creep_node(table):
 
 
 def test_hertz_reduced_creepages_equal_the_flexibility_route():
-    """The runtime's one-division form equals reduced_creepages with the flexibilities and
-    p0 = 3N/(2 pi a b), the spin weighted by sqrt(a/b), over slender and wide ellipses."""
-    from lookup.similarity import hertz_reduced_creepages
+    """The runtime's one-division form (hertz_weighted_creepages) equals reduced_creepages with
+    the flexibilities and p0 = 3N/(2 pi a b), the spin weighted by sqrt(a/b), over slender and
+    wide ellipses; hertz_reduced_creepages is the same with the spin unweighted."""
+    from lookup.similarity import hertz_reduced_creepages, hertz_weighted_creepages
 
     rng = np.random.default_rng(3)
     for _ in range(200):
@@ -95,6 +96,8 @@ def test_hertz_reduced_creepages_equal_the_flexibility_route():
         xi, eta, phi = rng.normal(0.0, 1e-3, 3)
         L = flexibilities(a, b, G, *c)
         want = reduced_creepages(a, b, 1.5 * N / (np.pi * a * b), mu, *L, xi, eta, phi)
-        got = hertz_reduced_creepages(a, b, N, mu, G, *c, xi, eta, phi)
+        got = hertz_weighted_creepages(a, b, N, mu, G, *c, xi, eta, phi)
         np.testing.assert_allclose(got, [want[0], want[1], want[2] * np.sqrt(a / b)],
                                    rtol=1e-13)
+        got = hertz_reduced_creepages(a, b, N, mu, G, *c, xi, eta, phi)
+        np.testing.assert_allclose(got, want, rtol=1e-13)

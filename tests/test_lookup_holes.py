@@ -3,7 +3,8 @@
 import numpy as np
 
 from lookup.format import POSE_FIELD_INDEX
-from lookup.kernels import NFIELD, geometry_point, pack
+from lookup.kernels import NFIELD, geometry_point
+from lookup.layout import pack
 
 
 def _args(valid):

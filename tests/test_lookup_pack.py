@@ -4,13 +4,14 @@ import numba
 import numpy as np
 import pytest
 
-from lookup import kernels
-from lookup.intrinsics import blend_pairs, blend_rows, borrow, lowest_bit
+from lookup import layout
+from lookup._intrinsics import blend_pairs, blend_rows, borrow, lowest_bit
+from lookup.format import POSE_FIELD_INDEX
 
 
 def _parts(rng, shape=(5, 4, 1), nslot=3):
     ty, roll, yaw = (np.sort(rng.uniform(-1, 1, n)) for n in shape)
-    values = rng.normal(size=shape + (nslot, kernels.NFIELD))
+    values = rng.normal(size=shape + (nslot, layout.NFIELD))
     valid = rng.random(shape + (nslot,)) < 0.3
     log_ab = np.linspace(-1.0, 1.0, 3)
     s, t, sigma = np.linspace(0, 1, 4), np.linspace(0, 1, 3), np.linspace(-1, 1, 5)
@@ -23,10 +24,10 @@ def _parts(rng, shape=(5, 4, 1), nslot=3):
 
 def test_pack_unpack_round_trip_and_read_only():
     p = _parts(np.random.default_rng(1))
-    pk = kernels.pack(**p, creep_scale=3.0, G=8e10)
-    got = kernels.unpack(pk)
+    pk = layout.pack(**p, creep_scale=3.0, G=8e10)
+    got = layout.unpack(pk)
     p["F"] = p["F"].astype(np.float32)  # the block holds the creep forces in float32
-    k = kernels.POSE_FIELD_INDEX["k_hertz"]
+    k = POSE_FIELD_INDEX["k_hertz"]
     p["values"][..., k][~p["valid"]] = 0.0  # the block marks an empty slot by k_hertz = 0
     for name, want in p.items():
         if name == "kalker_log_ab":  # rebuilt from the first node and 1/step
@@ -37,18 +38,18 @@ def test_pack_unpack_round_trip_and_read_only():
     # t paired: at t cell j, nodes j and j + 1 side by side
     np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 0], p["F"][:, :, :-1])
     np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 1], p["F"][:, :, 1:])
-    assert pk[kernels.H_LENGTH] == pk.size and pk[kernels.H_VERSION] == kernels.PACK_VERSION
-    assert (pk[kernels.H_SCALE], pk[kernels.H_G], kernels.slot_count(pk)) == (3.0, 8e10, 3)
+    assert pk[layout.H_LENGTH] == pk.size and pk[layout.H_VERSION] == layout.PACK_VERSION
+    assert (pk[layout.H_SCALE], pk[layout.H_G], layout.slot_count(pk)) == (3.0, 8e10, 3)
     with pytest.raises(ValueError):
         pk[0] = 2.0  # the kernels rely on the block not changing under them
-    assert pk.ctypes.data % 64 == 0 and pk[kernels.H_A] % 8 == 0  # records start on lines
-    assert kernels.RECORD_A == 8  # the forces read one line per corner and slot
+    assert pk.ctypes.data % 64 == 0 and pk[layout.H_A] % 8 == 0  # records start on lines
+    assert layout.RECORD_A == 8  # the forces read one line per corner and slot
 
 
 def test_cell_masks_are_the_slots_at_the_eight_corners():
     p = _parts(np.random.default_rng(2))
     v = p["valid"]
-    masks = kernels.cell_masks(v)
+    masks = layout.cell_masks(v)
     assert masks.shape == (4, 3, 1)  # a length-one yaw axis has one cell, its node
     for i0, i1 in np.ndindex(4, 3):
         corners = v[i0:i0 + 2, i1:i1 + 2, 0].reshape(-1, v.shape[3]).any(axis=0)
@@ -59,20 +60,20 @@ def test_pack_refuses_inconsistent_parts():
     p = _parts(np.random.default_rng(3))
     p["F"] = p["F"][:, :-1]
     with pytest.raises(ValueError, match="creep F"):
-        kernels.pack(**p, creep_scale=3.0, G=8e10)
+        layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
-    p["values"][0, 0, 0, 0, kernels.POSE_FIELD_INDEX["k_hertz"]] = 0.0
+    p["values"][0, 0, 0, 0, POSE_FIELD_INDEX["k_hertz"]] = 0.0
     p["valid"][0, 0, 0, 0] = True
     with pytest.raises(ValueError, match="k_hertz = 0 where valid"):
-        kernels.pack(**p, creep_scale=3.0, G=8e10)
+        layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
     p["F"][1, 2, 0, 3, 1] = 1e39  # finite in float64, not in the block's float32
     with pytest.raises(ValueError, match="not finite in float32"):
-        kernels.pack(**p, creep_scale=3.0, G=8e10)
+        layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
     p["kalker_log_ab"][2] += 0.1
     with pytest.raises(ValueError, match="kalker: need a uniform axis"):
-        kernels.pack(**p, creep_scale=3.0, G=8e10)
+        layout.pack(**p, creep_scale=3.0, G=8e10)
 
 
 @numba.njit

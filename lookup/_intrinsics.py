@@ -1,4 +1,5 @@
-"""LLVM-level helpers numba lacks, used by the `lookup.kernels` hot paths.
+"""LLVM-level helpers numba lacks, used by the runtime's hot paths (private: the one module of
+the runtime that reaches into numba's and llvmlite's internals, which change between minors).
 
 ``borrow(a)``: a view of a C-contiguous array (any shape and dtype) without a reference count;
 other layouts pass through unchanged. numba increments and decrements (atomically, through a
@@ -8,7 +9,7 @@ lookup: 106 -> 65 ns per random query). The view is only valid while the caller 
 array, which a kernel call always does.
 
 ``prefetch(array, index)``: LLVM ``llvm.prefetch`` (numba has none). The batch kernels of
-`lookup.kernels` locate query k + D while they interpolate query k and prefetch the lines query
+`lookup.pipelines` locate query k + D while they interpolate query k and prefetch the lines query
 k + D will read, so the random reads of a large table overlap instead of stalling one after the
 other. A prefetch never faults. Locality 2, x86 ``prefetcht1``: into L2, which holds more
 misses in flight than L1 (forces 10 % faster than with ``prefetcht0``); ``prefetch_l1``
@@ -16,8 +17,9 @@ misses in flight than L1 (forces 10 % faster than with ``prefetcht0``); ``prefet
 float32 nodes both levels measure the same).
 
 ``prefetch_write(array, index)``: the same for a line about to be written (``prefetchw``, into
-L1 in exclusive state): `forces_kernel` fetches each pose's 8 output lines 12 poses ahead
-(forces 1-7 % faster with a 47 MB output, 12-16 % with 5 MB output batches).
+L1 in exclusive state): `forces_kernel` fetches each pose's 8 output lines when it locates the
+pose, `lookup.pipelines.FORCES_LEAD` poses before it finishes it (forces 1-7 % faster with a
+47 MB output, 12-16 % with 5 MB output batches).
 
 ``load(array, index)``: ``array.flat[index]`` without numba's negative-index wraparound (a
 compare and a conditional move per read, which numba emits for every signed index it cannot

@@ -1,0 +1,419 @@
+"""Interpolation in the packed table (`lookup.layout`): the inlined njit pieces every kernel uses.
+
+* `locate`: the cell of a coordinate on an increasing axis (direct index on a uniform axis,
+  else bisection), clamped and flagged outside.
+* pose fields (`pose_locate`, `pose_blend`): trilinear in (ty, roll, yaw), per slot, over the
+  *valid* corners only. A slot is valid at a query when the trilinear weight of its valid
+  corners is >= 1/2 (or, where no slot reaches 1/2, when it has the largest weight); its values
+  are then the trilinear combination of the valid corners re-weighted to sum 1. Values of two
+  slots are never mixed, so two physical contacts are never blended. At nodes: exact. The
+  8-corner blends run on explicit vectors (`lookup._intrinsics.blend_rows`).
+* creep table (`creep_cell`, `creep_interp`): quadrilinear in (ln(a/b), s, t, sigma) with
+  outputs innermost, after folding the query into the stored domain ux, uy >= 0 with the odd
+  symmetry u -> -u (F -> -F) and the mirror (ux, uy, uphi) -> (ux, -uy, -uphi)
+  (fx, fy, mz) -> (fx, -fy, -mz) (`lookup.similarity.creep_coordinates`); the 8 corner groups
+  in `lookup._intrinsics.blend_pairs`. `creep_record` and `creep_forces`: the same for a
+  Hertzian contact (Kalker's c_ij at its a/b, reduced creepages, mu N scaling).
+* Kalker's coefficients (`kalker_coefficients`): linear in ln(a/b) on the kalker/ nodes.
+* out of range: coordinates are clamped to the axis and the query flagged; with
+  ``nan_outside`` the pose outputs of a flagged query are NaN (and its slots invalid).
+
+Right wheel (``right``): the table is read at (-ty, -roll, -yaw) and y_contact returned
+negated (docs/CONVENTIONS.md). The functions assume clean input and are inlined into the
+kernels of `lookup.points` and `lookup.pipelines`.
+"""
+
+import math
+
+import numba
+
+from lookup._intrinsics import blend_pairs, blend_rows, float32_words, load, lowest_bit
+from lookup.layout import (
+    CREEP_NOUT,
+    CREEP_PAIR,
+    H_A,
+    H_B,
+    H_CELLS,
+    H_F,
+    H_G,
+    H_INVH_AB,
+    H_INVH_ROLL,
+    H_INVH_S,
+    H_INVH_SIGMA,
+    H_INVH_T,
+    H_INVH_TY,
+    H_INVH_YAW,
+    H_KC,
+    H_KINVH,
+    H_KX0,
+    H_LOG_AB,
+    H_NAB,
+    H_NK,
+    H_NROLL,
+    H_NS,
+    H_NSIGMA,
+    H_NSLOT,
+    H_NT,
+    H_NTY,
+    H_NYAW,
+    H_ROLL,
+    H_S,
+    H_SCALE,
+    H_SIGMA,
+    H_T,
+    H_TY,
+    H_YAW,
+    K_C11,
+    K_C22,
+    K_C23,
+    KALKER_RECORD,
+    P_K,
+    P_YC,
+    RECORD_A,
+    RECORD_B,
+)
+from lookup.similarity import creep_coordinates, hertz_weighted_creepages, weighted_coordinates
+
+#: The creep table's header words a query needs (`creep_header`), a plain tuple: node counts
+#: and offsets of ln(a/b), s, t, sigma, float32 index of F in `float32_words` (pk), scale c,
+#: 1/steps (0: bisect). Its items by name (a namedtuple made creep_kernel twice as slow):
+CREEP_HEADER = ("nab", "ns", "nt", "nsig", "o_ab", "o_s", "o_t", "o_sig", "o_f", "scale",
+                "h_ab", "h_s", "h_t", "h_sig")
+_HD_NAB, _HD_OAB, _HD_SCALE = (CREEP_HEADER.index(n) for n in ("nab", "o_ab", "scale"))
+
+
+@numba.njit(cache=True, inline="always")
+def locate(pk, off, n, inv_h, x):
+    """Cell of ``x`` on the increasing axis ``pk[off:off + n]``: (i, t, outside) with
+    x ~ axis[i] + t (axis[i+1] - axis[i]).
+
+    ``x`` outside the axis is clamped (t in [0, 1]) and flagged; NaN gives t = NaN, flagged.
+    ``inv_h`` > 0 declares the axis uniform with step 1/inv_h (direct index), else bisection.
+    A length-one axis gives (0, 0, x != axis[0]).
+    """
+    if x != x:
+        return 0, math.nan, True
+    if n == 1:
+        return 0, 0.0, x != pk[off]
+    outside = False
+    x0 = load(pk, off)
+    xn = load(pk, off + n - 1)
+    if x < x0:
+        x = x0
+        outside = True
+    elif x > xn:
+        x = xn
+        outside = True
+    if inv_h > 0.0:  # the cell may be off by one next to a node (rounding): t is then 1 or 0
+        i = min(int((x - x0) * inv_h), n - 2)  # to 1e-12, which keeps nodes exact
+    else:
+        i = _bisect(pk, off, n, x)
+    a = load(pk, off + i)
+    return i, (x - a) / (load(pk, off + i + 1) - a), outside
+
+
+@numba.njit(cache=True, inline="always")
+def _bisect(pk, off, n, x):
+    """The cell of ``x`` on the increasing axis ``pk[off:off + n]`` by bisection: the largest
+    i <= n - 2 with axis[i] <= x (0 if there is none, or for NaN)."""
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if load(pk, off + mid) <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(cache=True, inline="always")
+def _locate_inner(pk, off, n, inv_h, x):
+    """`locate` on a creep axis s, t or sigma (n >= 2 nodes) of a coordinate that cannot leave
+    it: the format makes these axes span the coordinates' whole ranges [0, 1], [0, 1], [-1, 1]
+    (to 1e-12, so t may leave [0, 1] by as much), hence no clamp and no flag (3 % off the
+    creep lookup). Returns (i, t); NaN gives cell 0 and t = NaN."""
+    if inv_h > 0.0:
+        u = (x - load(pk, off)) * inv_h
+        i = min(int(u), n - 2) if u >= 0.0 else 0  # not int(NaN)
+    else:
+        i = _bisect(pk, off, n, x)
+    a = load(pk, off + i)
+    return i, (x - a) / (load(pk, off + i + 1) - a)
+
+
+@numba.njit(cache=True, inline="always")
+def creep_header(pk):
+    """The creep table's header words a query needs, `CREEP_HEADER`, as plain scalars (read
+    once per batch)."""
+    return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
+            int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 2 * int(pk[H_F]),
+            pk[H_SCALE], pk[H_INVH_AB], pk[H_INVH_S], pk[H_INVH_T], pk[H_INVH_SIGMA])
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_ratio(pk, hd, lab, a_over_b):
+    """``lab`` = ln(a_over_b) of a creep query clamped to the table and the a/b it stands for:
+    (lab, a_over_b, outside); ``outside`` also when a/b is NaN."""
+    nab, oab = hd[_HD_NAB], hd[_HD_OAB]
+    lo = load(pk, oab)
+    hi = load(pk, oab + nab - 1)
+    if lab < lo or lab > hi:
+        lab = min(max(lab, lo), hi)
+        return lab, math.exp(lab), True
+    return lab, a_over_b, lab != lab
+
+
+@numba.njit(cache=True, inline="always")
+def _creep_locate(pk, hd, lab, s, t, sigma):
+    """Creep cell of table coordinates: (p, t0, t1, t2, t3) with ``p`` the flat index of the
+    cell's first corner in `float32_words` (pk)."""
+    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
+    i0, t0, _ = locate(pk, oab, nab, h0, lab)
+    i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
+    i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
+    i3, t3 = _locate_inner(pk, o_sig, nsig, h3, sigma)
+    return o_f + (((i0 * ns + i1) * (nt - 1) + i2) * nsig + i3) * CREEP_PAIR, t0, t1, t2, t3
+
+
+@numba.njit(cache=True, inline="always")
+def creep_cell(pk, hd, a_over_b, ux, uy, uphi):
+    """Cell of one creep query: (p, t0, t1, t2, t3, sign_x, sign_y, outside).
+
+    ``hd`` is `creep_header`. Folds the query into the stored box
+    (`lookup.similarity.creep_coordinates`) and locates it on the four axes; ``p`` is the flat
+    index of the cell's first corner in `float32_words` (pk). ``outside`` is True when ln(a/b)
+    left the table (clamped: the whole query is then the edge's, spin weighting included) or
+    a/b is NaN.
+    """
+    lab, ab, outside = _creep_ratio(pk, hd, math.log(a_over_b), a_over_b)
+    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[_HD_SCALE])
+    p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
+    return p, t0, t1, t2, t3, sign_x, sign_y, outside
+
+
+@numba.njit(cache=True, inline="always")
+def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
+    """`creep_cell` of reduced creepages with the spin weighted, w = uphi sqrt(a/b)
+    (`lookup.similarity.hertz_weighted_creepages`), ``lab`` = ln(a_over_b); outside the a/b
+    range the weight is the edge's, as in `creep_cell`."""
+    lab, ab, outside = _creep_ratio(pk, hd, lab, a_over_b)
+    if outside:
+        w *= math.sqrt(ab / a_over_b)
+    s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, hd[_HD_SCALE])
+    p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
+    return p, t0, t1, t2, t3, sign_x, sign_y, outside
+
+
+@numba.njit(cache=True, inline="always")
+def creep_strides(pk):
+    """Flat strides of the t-paired creep array along ln(a/b) (0 for a one-node ln(a/b)) and
+    s, and the offset of a corner's t + 1 values (CREEP_NOUT)."""
+    d1 = CREEP_PAIR * int(pk[H_NSIGMA]) * (int(pk[H_NT]) - 1)
+    d0 = d1 * int(pk[H_NS]) if pk[H_NAB] > 1.0 else 0
+    return d0, d1, CREEP_NOUT
+
+
+@numba.njit(cache=True, inline="always")
+def creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
+    """Quadrilinear interpolation in the creep cell at float32 index ``p``: (fx, fy, mz).
+
+    Outputs innermost and t paired (module docstring), so the 8 corner groups of the first
+    three axes are 4 reads of 12 floats, the two sigma and two t nodes of a (ln(a/b), s) corner
+    (`lookup._intrinsics.blend_pairs` with sigma step CREEP_PAIR: along sigma, then the trilinear
+    weights, three outputs per vector instruction, in float64). Exact at the nodes (the stored
+    float32 values): the weights are then 0 and 1.
+    """
+    u0 = 1.0 - t0
+    u1 = 1.0 - t1
+    u2 = 1.0 - t2
+    w00 = u0 * u1
+    w10 = t0 * u1
+    w01 = u0 * t1
+    w11 = t0 * t1
+    q = p + d2
+    return blend_pairs(float32_words(pk),
+                       (p, p + d0, p + d1, p + d0 + d1, q, q + d0, q + d1, q + d0 + d1),
+                       (w00 * u2, w10 * u2, w01 * u2, w11 * u2, w00 * t2, w10 * t2, w01 * t2,
+                        w11 * t2), t3, CREEP_PAIR)
+
+
+@numba.njit(cache=True, inline="always")
+def kalker_coefficients(pk, lab):
+    """Kalker's (c11, c22, c23) (-) at ``lab`` = ln(a/b): linear in the table's kalker/ nodes,
+    clamped to its end nodes (which the forces never reach: the group spans every contact of
+    the pose table, and an interpolated a1/b1 lies between its corners' values)."""
+    u = (lab - pk[H_KX0]) * pk[H_KINVH]
+    n = int(pk[H_NK])
+    if not u > 0.0:  # and NaN
+        u = 0.0
+    i = min(int(u), n - 2)
+    t = min(u - i, 1.0)
+    o = int(pk[H_KC]) + KALKER_RECORD * i
+    c11 = load(pk, o + K_C11)
+    c22 = load(pk, o + K_C22)
+    c23 = load(pk, o + K_C23)
+    o += KALKER_RECORD  # the next node
+    return (c11 + t * (load(pk, o + K_C11) - c11), c22 + t * (load(pk, o + K_C22) - c22),
+            c23 + t * (load(pk, o + K_C23) - c23))
+
+
+@numba.njit(cache=True, inline="always")
+def creep_record(pk, N, a, b, xi, eta, phi, mu, side):
+    """Creep record of a contact with load N > 0 (N) and semi-axes a, b (m):
+    (p, t0, t1, t2, t3, fx_scale, fy_scale, mz_scale, outside), the flat creep cell and
+    fractions of the reduced creepages, and the factors taking the table's (fx, fy, mz) to
+    Fx, Fy, Mz (signs of the fold and the side, mu N, sqrt(ab)); fx_scale = 0 without
+    friction. Kalker's c_ij: `kalker_coefficients` at a/b."""
+    if not mu > 0.0:
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    ab = a / b
+    lab = math.log(ab)
+    c11, c22, c23 = kalker_coefficients(pk, lab)
+    ux, uy, w = hertz_weighted_creepages(a, b, N, mu, pk[H_G], c11, c22, c23, xi, side * eta,
+                                        side * phi)
+    p, t0, t1, t2, t3, sx, sy, co = creep_cell_weighted(pk, creep_header(pk), lab, ab, ux,
+                                                        uy, w)
+    muN = mu * N
+    fys = side * sy * muN
+    return p, t0, t1, t2, t3, sx * muN, fys, fys * math.sqrt(a * b), co
+
+
+@numba.njit(cache=True, inline="always")
+def creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
+    """(Fx, Fy (N), Mz (N m)) of a contact, in its contact frame, from its creep record
+    (`creep_record`)."""
+    if fxs == 0.0:
+        return 0.0, 0.0, 0.0
+    fx, fy, mz = creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3)
+    return fxs * fx, fys * fy, mzs * mz
+
+
+@numba.njit(cache=True, inline="always")
+def pose_locate(pk, ty, roll, yaw, right):
+    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, c) with ``c`` the flat cell index."""
+    if right:
+        ty, roll, yaw = -ty, -roll, -yaw
+    nty = int(pk[H_NTY])
+    nroll = int(pk[H_NROLL])
+    nyaw = int(pk[H_NYAW])
+    i0, t0, o0 = locate(pk, int(pk[H_TY]), nty, pk[H_INVH_TY], ty)
+    i1, t1, o1 = locate(pk, int(pk[H_ROLL]), nroll, pk[H_INVH_ROLL], roll)
+    i2, t2, o2 = locate(pk, int(pk[H_YAW]), nyaw, pk[H_INVH_YAW], yaw)
+    c = (i0 * max(nroll - 1, 1) + i1) * max(nyaw - 1, 1) + i2
+    return i0, i1, i2, t0, t1, t2, o0 or o1 or o2, c
+
+
+@numba.njit(cache=True, inline="always")
+def cell_mask(pk, c):
+    """The bits of the slots valid at one of the corners of flat pose cell ``c``."""
+    return int(load(pk, int(pk[H_CELLS]) + c))
+
+
+@numba.njit(cache=True, inline="always")
+def pose_steps(pk, i0, i1, i2):
+    """Flat node index of corner (i0, i1, i2) and the steps to its +ty, +roll, +yaw neighbours
+    (0 along a length-one axis), in units of nodes (a node holds nslot slots)."""
+    nroll = int(pk[H_NROLL])
+    nyaw = int(pk[H_NYAW])
+    s2 = 1 if nyaw > 1 else 0
+    s1 = nyaw if nroll > 1 else 0
+    s0 = nroll * nyaw if int(pk[H_NTY]) > 1 else 0
+    return (i0 * nroll + i1) * nyaw + i2, s0, s1, s2
+
+
+@numba.njit(cache=True, inline="always")
+def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
+    """Trilinear weights of slot ``s`` at the 8 corners, zero where the slot holds no contact:
+    (weights, node indices, first valid node or -1, total weight of the valid corners)."""
+    rec = int(pk[H_NSLOT]) * RECORD_A  # node stride
+    oV = int(pk[H_A]) + s * RECORD_A + P_K  # k_hertz: 0 where the slot holds no contact
+    u0 = 1.0 - t0
+    u1 = 1.0 - t1
+    u2 = 1.0 - t2
+    j = (node, node + s0, node + s1, node + s0 + s1,
+         node + s2, node + s0 + s2, node + s1 + s2, node + s0 + s1 + s2)
+    v = (load(pk, oV + j[0] * rec) != 0.0, load(pk, oV + j[1] * rec) != 0.0,
+         load(pk, oV + j[2] * rec) != 0.0, load(pk, oV + j[3] * rec) != 0.0,
+         load(pk, oV + j[4] * rec) != 0.0, load(pk, oV + j[5] * rec) != 0.0,
+         load(pk, oV + j[6] * rec) != 0.0, load(pk, oV + j[7] * rec) != 0.0)
+    w = (u0 * u1 * u2 if v[0] else 0.0, t0 * u1 * u2 if v[1] else 0.0,
+         u0 * t1 * u2 if v[2] else 0.0, t0 * t1 * u2 if v[3] else 0.0,
+         u0 * u1 * t2 if v[4] else 0.0, t0 * u1 * t2 if v[5] else 0.0,
+         u0 * t1 * t2 if v[6] else 0.0, t0 * t1 * t2 if v[7] else 0.0)
+    ref = -1  # a node that holds the slot, read in place of the others (with weight 0)
+    if v[0] or v[1] or v[2] or v[3]:
+        ref = j[0] if v[0] else (j[1] if v[1] else (j[2] if v[2] else j[3]))
+    elif v[4] or v[5] or v[6] or v[7]:
+        ref = j[4] if v[4] else (j[5] if v[5] else (j[6] if v[6] else j[7]))
+    wv = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
+    return w, j, v, ref, wv
+
+
+@numba.njit(cache=True, inline="always")
+def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
+    """The first ``nf`` fields of slot ``s``: sum of w P over the corners / wv into out[s]
+    (corners without the slot read node ``ref`` with weight 0: no NaN enters), from record
+    block A and, when ``nf`` > RECORD_A, block B."""
+    n = (j[0] if v[0] else ref, j[1] if v[1] else ref, j[2] if v[2] else ref,
+         j[3] if v[3] else ref, j[4] if v[4] else ref, j[5] if v[5] else ref,
+         j[6] if v[6] else ref, j[7] if v[7] else ref)
+    nslot = int(pk[H_NSLOT])
+    scale = 1.0 / wv
+    _blend_block(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, n, w, scale, out, s, 0,
+                 min(nf, RECORD_A))
+    if nf > RECORD_A:
+        _blend_block(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, n, w, scale, out, s,
+                     RECORD_A, nf - RECORD_A)
+    if right:
+        out[s, P_YC] = -out[s, P_YC]
+
+
+@numba.njit(cache=True, inline="always")
+def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
+    """`lookup._intrinsics.blend_rows` of the records pk[o + n[c] step] of the 8 corner nodes
+    ``n`` into out[s, col:col + nf]."""
+    blend_rows(pk, (o + n[0] * step, o + n[1] * step, o + n[2] * step, o + n[3] * step,
+                    o + n[4] * step, o + n[5] * step, o + n[6] * step, o + n[7] * step),
+               w, scale, out, s, col, nf)
+
+
+@numba.njit(cache=True, inline="always")
+def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
+    """`geometry_point` for the first ``nf`` fields of the pose ``located`` by `_pose_locate`;
+    the rows of invalid slots are set to NaN when ``fill``, else left as they are (the forces
+    path reads valid rows only). Returns (outside, the bit mask of the valid slots).
+
+    The slot loops walk the set bits of a mask (`lookup._intrinsics.lowest_bit`): a test per
+    slot is a branch that mispredicts on random poses."""
+    i0, i1, i2, t0, t1, t2, outside, c = located
+    node, s0, s1, s2 = pose_steps(pk, i0, i1, i2)
+    todo = 0 if outside and nan_outside else cell_mask(pk, c)  # slots with a contact here
+    bits = 0
+    best = -1
+    best_w = 0.0
+    while todo:
+        s = lowest_bit(todo)
+        todo &= todo - 1
+        w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s)
+        if wv >= 0.5:
+            bits |= 1 << s
+            _slot_values(pk, s, w, j, v, ref, wv, nf, right, out)
+        elif wv > best_w:
+            best_w = wv
+            best = s
+    if bits == 0 and best >= 0:
+        w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, best)
+        bits = 1 << best
+        _slot_values(pk, best, w, j, v, ref, wv, nf, right, out)
+    nslot = out.shape[0]
+    if fill:
+        rest = ((1 << nslot) - 1) & ~bits
+        while rest:
+            s = lowest_bit(rest)
+            rest &= rest - 1
+            for f in range(nf):
+                out[s, f] = math.nan
+    for s in range(nslot):
+        valid[s] = (bits >> s) & 1 != 0
+    return outside, bits

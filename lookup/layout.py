@@ -1,0 +1,249 @@
+"""The packed table: one C-contiguous float64 block that every kernel (and the C ABI) reads.
+
+`pack` builds it from a table's parts (``Table.kernel_args()`` returns it), `unpack` gives views
+back. One array and not a tuple of arrays: numba increments and decrements (atomically) the
+reference count of every array an inlined kernel takes out of a tuple, which cost more than the
+interpolation itself (with `lookup._intrinsics.borrow`, creep lookup 106 -> 65 ns per random
+query); and the same block serves the C ABI (`lookup.cabi`). Layout (offsets in the header,
+each part on a 64-byte line):
+
+    header      HEADER words        `H_*` below: `PACK_VERSION`, node counts, creep scale, G,
+                                    1/step of each uniform axis (`H_INVH_*`, 0: bisect), offsets
+    pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
+    pose records A [ty, roll, yaw, slot, RECORD_A]    the first FORCES_NFIELD pose fields
+                                    (`lookup.format.POSE_FIELD_NAMES`; those the forces read:
+                                    one 64-byte line), k_hertz = 0 where the slot holds no
+                                    contact (its valid flag)
+    pose records B [ty, roll, yaw, slot, RECORD_B]    the other fields, zero-padded
+    cell masks  [cty, croll, cyaw]  bit s set: slot s valid at a corner of the cell
+    creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`)
+    creep F     [ab, s, t - 1, sigma, 2, 3]   (fx, fy, mz) on the folded domain, t paired: at
+                                    t cell j, nodes j and j + 1 side by side, so a query reads
+                                    4 groups of 12 floats (6.5 lines) instead of 8 of 6 (10.9);
+                                    float32, two per word, then at least one zero float32 (the
+                                    interpolation reads 4 values per 3)
+    kalker      [n, KALKER_RECORD]  c11, c22, c23 and a zero word on the uniform ln(a/b) nodes
+                                    of the table's kalker/ group (the forces' c_ij)
+
+Columns, so that no kernel addresses a field by a bare number: `P_*` pose fields (from
+`lookup.format.POSE_FIELD_INDEX`), `O_*` per-contact outputs of the forces (`FORCE_FIELDS`),
+`R_*` per-pose outputs (`RESULTANT_FIELDS`), `C_*` creep outputs (`CREEP_FIELDS`), `K_*`
+Kalker coefficients (`KALKER_FIELDS`). Numpy only, but for the two njit accessors at the end.
+"""
+
+import numba
+import numpy as np
+
+from lookup.format import FORCES_NFIELD, KALKER_ARRAYS, POSE_FIELD_INDEX
+
+NFIELD = len(POSE_FIELD_INDEX)
+P_GAP = POSE_FIELD_INDEX["gap"]
+P_GAMMA = POSE_FIELD_INDEX["gamma"]
+P_YC = POSE_FIELD_INDEX["y_contact"]
+P_ZC = POSE_FIELD_INDEX["z_contact"]
+P_XC = POSE_FIELD_INDEX["x_contact"]
+P_A1 = POSE_FIELD_INDEX["a1"]
+P_B1 = POSE_FIELD_INDEX["b1"]
+P_K = POSE_FIELD_INDEX["k_hertz"]
+assert max(P_GAP, P_GAMMA, P_YC, P_ZC, P_XC, P_A1, P_B1, P_K) < FORCES_NFIELD
+#: Pose fields the forces interpolate: whole groups of 4 (`lookup._intrinsics.blend_rows`).
+NF_FORCES = -(-FORCES_NFIELD // 4) * 4
+
+#: Per-contact output columns of the forces (SI; forces of the rail on the wheel, in the
+#: contact frame; ``penetration`` = common approach minus the slot's gap, m).
+FORCE_FIELDS = (
+    "Fx", "Fy", "Mz", "N", "a", "b", "p0", "gamma", "penetration",
+    "x_contact", "y_contact", "z_contact",
+)  # fmt: skip
+NFORCE = len(FORCE_FIELDS)
+O_FX, O_FY, O_MZ, O_N, O_A, O_B, O_P0, O_GAMMA, O_PEN, O_XC, O_YC, O_ZC = (
+    FORCE_FIELDS.index(n) for n in ("Fx", "Fy", "Mz", "N", "a", "b", "p0", "gamma",
+                                    "penetration", "x_contact", "y_contact", "z_contact"))
+#: Per-pose output columns of the forces: resultant of all contacts in the track frame (N),
+#: total normal load (N) and common approach (m).
+RESULTANT_FIELDS = ("Fx_track", "Fy_track", "Fz_track", "N_total", "approach")
+NRESULTANT = len(RESULTANT_FIELDS)
+R_FX, R_FY, R_FZ, R_NTOTAL, R_APPROACH = (
+    RESULTANT_FIELDS.index(n) for n in ("Fx_track", "Fy_track", "Fz_track", "N_total", "approach"))
+#: Output columns of the creep lookup: fx = Fx/(mu N), fy = Fy/(mu N), mz = Mz/(mu N sqrt(ab)).
+CREEP_FIELDS = ("fx", "fy", "mz")
+C_FX, C_FY, C_MZ = (CREEP_FIELDS.index(n) for n in ("fx", "fy", "mz"))
+#: Kalker's coefficients, columns of `lookup.points.kalker_kernel` and of a kalker record.
+KALKER_FIELDS = tuple(KALKER_ARRAYS)
+K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
+KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
+
+#: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
+PACK_VERSION = 5
+#: Header words (float64 each; counts and offsets are exact integers).
+H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
+H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
+#: 1/step of the axes ty, roll, yaw, ln(a/b), s, t, sigma, in that order (0: not uniform).
+PACK_AXES = ("ty", "roll", "yaw", "log_ab", "s", "t", "sigma")
+H_INVH = 12
+H_INVH_TY, H_INVH_ROLL, H_INVH_YAW, H_INVH_AB, H_INVH_S, H_INVH_T, H_INVH_SIGMA = (
+    H_INVH + i for i in range(len(PACK_AXES)))
+H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets
+H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the float32 block)
+H_LENGTH = 30  # total length of the packed array
+H_NK, H_KC, H_KX0, H_KINVH = 31, 32, 33, 34  # kalker: nodes, offset, first ln(a/b), 1/step
+HEADER = 40
+assert H_INVH_SIGMA < H_TY
+#: Words per slot record in pose block A (the forces' fields) and block B (the others).
+RECORD_A, RECORD_B = NF_FORCES, -(-(NFIELD - NF_FORCES) // 4) * 4
+assert P_K < RECORD_A and NFIELD - RECORD_A < RECORD_B
+#: Most slots a cell mask holds (bits of a float64 mantissa).
+MAX_SLOTS = 52
+#: Values per t-paired creep group (two t nodes of the 3 outputs) and per t node.
+CREEP_PAIR, CREEP_NOUT = 6, 3
+
+
+def inv_step(axis: np.ndarray) -> float:
+    """1/step if the axis is uniform (to 1e-12 relative), else 0 (the kernels then bisect)."""
+    if axis.size < 2:
+        return 0.0
+    d = np.diff(axis)
+    if np.all(np.abs(d - d[0]) <= 1e-12 * abs(d[0])):
+        return float((axis.size - 1) / (axis[-1] - axis[0]))
+    return 0.0
+
+
+def cell_masks(valid: np.ndarray) -> np.ndarray:
+    """Per cell of the pose grid, the bit mask of the slots valid at one of its 8 corners.
+
+    ``valid`` (nty, nroll, nyaw, nslot) bool. Returns float64 (max(nty-1, 1), ...) holding the
+    integer mask (a length-one axis has one cell, its node).
+    """
+    v = np.asarray(valid, dtype=bool)
+    if v.shape[3] > MAX_SLOTS:
+        raise ValueError(f"{v.shape[3]} slots: the packed table holds at most {MAX_SLOTS}")
+    for ax in range(3):
+        if v.shape[ax] > 1:
+            lo = np.take(v, range(v.shape[ax] - 1), axis=ax)
+            hi = np.take(v, range(1, v.shape[ax]), axis=ax)
+            v = lo | hi
+    bits = (1 << np.arange(v.shape[3], dtype=np.int64))
+    return (v.astype(np.int64) * bits).sum(axis=3).astype(np.float64)
+
+
+def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
+         valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
+         sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
+         kalker_log_ab: np.ndarray, kalker_c: np.ndarray) -> np.ndarray:
+    """The packed table of the module docstring from its parts (SI; checked for shape only).
+
+    ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) bool,
+    ``F`` (nab, ns, nt, nsigma, 3), held as float32 (rounded to nearest: 6e-8 relative, four
+    orders below the table's own interpolation and FASTSIM errors; half the bytes a random
+    creep query reads); axes increasing; ``creep_scale`` c of s = m/(m + c); ``G`` shear
+    modulus (Pa); ``kalker_log_ab`` (n,) uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22,
+    c23 there (the table's kalker/ group).
+    """
+    axes = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
+            (ty, roll, yaw, log_ab, s, t, sigma)]
+    nty, nroll, nyaw = (a.size for a in axes[:3])
+    nab, ns, nt, nsig = (a.size for a in axes[3:])
+    values = np.asarray(values, dtype=np.float64)
+    nslot = values.shape[3]
+    if values.shape != (nty, nroll, nyaw, nslot, NFIELD):
+        raise ValueError(f"pose values {values.shape}, axes give {(nty, nroll, nyaw)} + "
+                         f"(nslot, {NFIELD})")
+    if np.shape(valid) != values.shape[:4]:
+        raise ValueError(f"pose valid {np.shape(valid)}, values {values.shape[:4]}")
+    if np.shape(F) != (nab, ns, nt, nsig, CREEP_NOUT):
+        raise ValueError(f"creep F {np.shape(F)}, axes give {(nab, ns, nt, nsig, CREEP_NOUT)}")
+    if ns < 2 or nt < 2 or nsig < 2:
+        raise ValueError("the creep axes s, t, sigma need two nodes at least")
+    valid = np.asarray(valid, dtype=bool)
+    if np.any(valid & (values[..., P_K] == 0.0)):
+        raise ValueError("pose k_hertz = 0 where valid: the packed block marks empty slots so")
+    rec_a = values[..., :RECORD_A].copy()  # a slot's fields the forces read and its flag
+    rec_a[..., P_K] = np.where(valid, values[..., P_K], 0.0)
+    rec_b = np.zeros(values.shape[:4] + (RECORD_B,))
+    rec_b[..., :NFIELD - RECORD_A] = values[..., RECORD_A:]
+    F = np.asarray(F, dtype=np.float64)
+    if np.any(np.abs(F) > np.finfo(np.float32).max):
+        raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
+    paired = np.stack([F[:, :, :-1], F[:, :, 1:]], axis=4)  # (ab, s, t cell, sigma, 2, 3)
+    f32 = np.zeros(2 * (paired.size // 2 + 1), dtype=np.float32)  # >= 1 closing zero
+    f32[:paired.size] = paired.ravel()
+    kx = np.asarray(kalker_log_ab, dtype=np.float64).ravel()
+    kinv = inv_step(kx)
+    if kx.size < 2 or kinv == 0.0 or np.shape(kalker_c) != (kx.size, len(KALKER_FIELDS)):
+        raise ValueError(f"kalker: need a uniform axis of >= 2 nodes and (n, 3) coefficients, "
+                         f"got {kx.size} nodes (uniform: {kinv != 0.0}), {np.shape(kalker_c)}")
+    kal = np.zeros((kx.size, KALKER_RECORD))
+    kal[:, :len(KALKER_FIELDS)] = kalker_c
+    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], f32.view(np.float64), kal]
+    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F, H_KC]
+    head = np.zeros(HEADER)
+    head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
+                                                                    nyaw, nslot, NFIELD)
+    head[[H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G]] = (nab, ns, nt, nsig, creep_scale, G)
+    head[H_INVH:H_INVH + len(PACK_AXES)] = [inv_step(a) for a in axes]
+    head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
+    off = HEADER
+    for key, part in zip(keys, parts, strict=True):
+        off = -(-off // 8) * 8  # each part starts on a 64-byte line
+        head[key] = off
+        off += part.size
+    head[H_LENGTH] = off
+    buf = np.empty(off + 8)
+    first = (-buf.ctypes.data % 64) // 8  # numpy aligns to 16 bytes: align the block to 64
+    out = buf[first:first + off]
+    out[:] = 0.0
+    out[:HEADER] = head
+    for key, part in zip(keys, parts, strict=True):
+        out[int(head[key]):int(head[key]) + part.size] = part.ravel()
+    out.setflags(write=False)
+    return out
+
+
+def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
+    """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``,
+    ``records_a``, ``records_b``, ``F_paired`` (float32) and ``kalker`` (n, 4)); ``values`` (the
+    pose fields of both record blocks), ``valid`` (k_hertz != 0), ``F`` (float32, from
+    ``F_paired``), ``kalker_log_ab`` and ``kalker_c`` (n, 3) are new arrays."""
+    n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
+                                   ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
+                                   ("sigma", H_NSIGMA))}
+    p3 = (n["ty"], n["roll"], n["yaw"])
+    shapes = {
+        "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
+        "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
+        "cells": tuple(max(m - 1, 1) for m in p3),
+        "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
+        "F_paired": (n["ab"], n["s"], n["t"] - 1, n["sigma"], 2, CREEP_NOUT),
+        "kalker": (int(pk[H_NK]), KALKER_RECORD),
+    }  # fmt: skip
+    heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
+                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F_paired=H_F, kalker=H_KC)
+    out = {}
+    for name, shape in shapes.items():
+        off = int(pk[heads[name]])
+        size = int(np.prod(shape))
+        if name == "F_paired":
+            out[name] = pk[off:].view(np.float32)[:size].reshape(shape)
+        else:
+            out[name] = pk[off:off + size].reshape(shape)
+    fp = out["F_paired"]
+    out["F"] = np.concatenate([fp[:, :, :, :, 0], fp[:, :, -1:, :, 1]], axis=2)
+    a, b = out["records_a"], out["records_b"]
+    out["valid"] = a[..., P_K] != 0.0
+    out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
+    nk = out["kalker"].shape[0]
+    out["kalker_log_ab"] = pk[H_KX0] + np.arange(nk) / pk[H_KINVH]
+    out["kalker_c"] = out["kalker"][:, :len(KALKER_FIELDS)].copy()
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def slot_count(pk):
+    """Number of contact slots of a packed table (the length of the per-slot work arrays)."""
+    return int(pk[H_NSLOT])
+
+
+@numba.njit(cache=True, inline="always")
+def shear_modulus(pk):
+    """Shear modulus G (Pa) of the table's material (for `lookup.similarity.flexibilities`)."""
+    return pk[H_G]
