@@ -6,7 +6,7 @@
  * lookup.cabi.addresses() and the table from Table.kernel_args().ctypes.data (a
  * read-only float64 block; keep the Python table and lookup.cabi alive while C uses
  * them). SI throughout (m, rad, N, 1/m). Frames, signs and the right-wheel mirror:
- * lookup/kernels.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL
+ * lookup/points.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL
  * and do not validate input (finite pose and creepages, a_over_b > 0, mu >= 0, a total
  * load >= 0). Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT (outputs
  * untouched) when pk is not a packed table of this layout. Booleans are unsigned char
@@ -15,7 +15,7 @@
 #ifndef LOOKUP_H
 #define LOOKUP_H
 
-/* packed table (lookup.kernels): header words, read with (long)pk[LOOKUP_H_...] */
+/* packed table (lookup.layout): header words, read with (long)pk[LOOKUP_H_...] */
 #define LOOKUP_PACK_VERSION 5
 #define LOOKUP_HEADER 40
 #define LOOKUP_H_VERSION 0
@@ -25,8 +25,8 @@
 #define LOOKUP_ERR_LAYOUT (-1)
 
 /* columns: NFIELD pose fields (lookup.format.POSE_FIELD_NAMES), NFORCE per-contact
- * outputs (lookup.kernels.FORCE_FIELDS), NRESULTANT per-pose outputs
- * (lookup.kernels.RESULTANT_FIELDS) */
+ * outputs (lookup.layout.FORCE_FIELDS), NRESULTANT per-pose outputs
+ * (lookup.layout.RESULTANT_FIELDS) */
 #define LOOKUP_NFIELD 19
 #define LOOKUP_NFORCE 12
 #define LOOKUP_NRESULTANT 5
@@ -71,14 +71,14 @@
 /* number of contact slots of a packed table (the length of the per-slot arrays) */
 static inline long lookup_slot_count(const double *pk) { return (long)pk[LOOKUP_H_NSLOT]; }
 
-/* Normalised FASTSIM forces from the creep table (lookup.kernels.creep_point).
+/* Normalised FASTSIM forces from the creep table (lookup.points.creep_point).
  * a_over_b ellipse ratio (-); ux, uy, uphi reduced creepages (-, unbounded,
  * lookup/similarity.py). out3 = (fx, fy, mz): fx = Fx/(mu N), fy = Fy/(mu N),
  * mz = Mz/(mu N sqrt(ab)). Returns 1 when ln(a/b) left the table's range (clamped). */
 typedef int (*lookup_creep_fn)(const double *pk, double a_over_b, double ux, double uy,
                                double uphi, double *out3);
 
-/* Per-slot pose fields at one pose (lookup.kernels.geometry_point). ty (m), roll, yaw
+/* Per-slot pose fields at one pose (lookup.points.geometry_point). ty (m), roll, yaw
  * (rad): wheelset pose; right != 0: the right wheel (table read at -ty, -roll, -yaw,
  * y_contact returned in the track frame). out [nslot][LOOKUP_NFIELD] (NaN in invalid
  * slots), valid [nslot]. nan_outside != 0: a pose outside the table gives no valid slot.
@@ -87,7 +87,7 @@ typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, doub
                                   int right, int nan_outside, double *out,
                                   unsigned char *valid);
 
-/* Contact forces of one wheel at one pose (lookup.kernels.forces_point). xi, eta (-),
+/* Contact forces of one wheel at one pose (lookup.points.forces_point). xi, eta (-),
  * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal
  * load (N, multi-Hertzian sharing) or, with load_is_approach != 0, the common approach
  * (m). geo [nslot][LOOKUP_NFIELD]: work (the first LOOKUP_FORCES_NFIELD columns of the
