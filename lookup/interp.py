@@ -218,7 +218,7 @@ def creep_strides(pk):
 def creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
     """Quadrilinear interpolation in the creep cell at float32 index ``p``: (fx, fy, mz).
 
-    Outputs innermost and t paired (module docstring), so the 8 corner groups of the first
+    Outputs innermost and t paired (`lookup.layout`), so the 8 corner groups of the first
     three axes are 4 reads of 12 floats, the two sigma and two t nodes of a (ln(a/b), s) corner
     (`lookup._intrinsics.blend_pairs` with sigma step CREEP_PAIR: along sigma, then the trilinear
     weights, three outputs per vector instruction, in float64). Exact at the nodes (the stored
@@ -380,7 +380,7 @@ def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
 
 @numba.njit(cache=True, inline="always")
 def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
-    """`geometry_point` for the first ``nf`` fields of the pose ``located`` by `_pose_locate`;
+    """`geometry_point` for the first ``nf`` fields of the pose ``located`` by `pose_locate`;
     the rows of invalid slots are set to NaN when ``fill``, else left as they are (the forces
     path reads valid rows only). Returns (outside, the bit mask of the valid slots).
 

@@ -163,10 +163,10 @@ def slot_contact(geo, s, delta, sole, N, cbrt_N):
     ``sole`` (`is_sole`: the slot is the pose's one valid slot and carries the total load
     ``N`` > 0), `sole_hertz` with N_k = N exactly (what k (delta - gap)^1.5 gives to
     rounding) and the caller's ``cbrt_N``, else `hertz_contact`."""
-    pen = delta - geo[s, P_GAP]
-    if sole:
+    if sole:  # (the penetration read after the branch: computed before it, forces +4 %)
         a, b, p0 = sole_hertz(N, cbrt_N, geo[s, P_A1], geo[s, P_B1])
-        return N, a, b, p0, pen
+        return N, a, b, p0, delta - geo[s, P_GAP]
+    pen = delta - geo[s, P_GAP]
     Nk, a, b, p0 = hertz_contact(geo[s, P_K], geo[s, P_A1], geo[s, P_B1], pen)
     return Nk, a, b, p0, pen
 
