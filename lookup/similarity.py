@@ -141,20 +141,10 @@ def hertz_reduced_creepages(
 
 
 @numba.njit(cache=True)
-def hertz_weighted_creepages(
-    a: float,
-    b: float,
-    N: float,
-    mu: float,
-    G: float,
-    c11: float,
-    c22: float,
-    c23: float,
-    xi: float,
-    eta: float,
-    phi: float,
-) -> tuple[float, float, float]:
-    """:func:`hertz_reduced_creepages` with the spin weighted, ``(ux, uy, w)``,
+def hertz_weighted_creepages(a: float, b: float, N: float, mu: float, G: float, c11: float,
+                             c22: float, c23: float, xi: float, eta: float,
+                             phi: float) -> tuple[float, float, float]:
+    """:func:`hertz_reduced_creepages` (same arguments) with the spin weighted, ``(ux, uy, w)``,
     ``w = uphi sqrt(a/b) = 8 G a b^2 c23 phi / (3 mu N)``: the input of
     :func:`weighted_coordinates` (the forces kernels' path: the sqrt(a/b) of L3 and of the
     weight cancel, which leaves one division). Not the input of ``Table.creep`` or
