@@ -3,10 +3,9 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-# numba's on-disk cache does not notice changes in the modules a cached function calls (an
-# inlined lookup kernel inside examples/, say): key the cache folder on all the sources.
-CACHE_KEY := $(shell cat constraints.txt lookup/*.py tablegen/*.py tablegen/*/*.py examples/*.py 2>/dev/null | sha1sum | cut -c1-12)
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(CACHE_KEY)
+# numba's on-disk cache does not notice changes in the modules a cached function calls: the
+# tests (tests/conftest.py) and the tablegen CLI key its folder on all the sources themselves,
+# .numba_cache/<key> (lookup/numba_cache.py, the one place; an exported NUMBA_CACHE_DIR wins).
 
 .PHONY: install test test-all demo bench lint lock clean
 
@@ -29,16 +28,14 @@ lock:
 	.venv-lock/bin/pip install -q '.[dev]'
 	{ echo "# Exact versions for make install (make lock refreshed them; CPython $$(.venv-lock/bin/python -c 'import platform; print(platform.python_version(), platform.machine())'), $$(date -u +%Y-%m-%d))."; \
 	  .venv-lock/bin/pip freeze --all --exclude wheelrail-tables | sort -f; } > constraints.txt
-	rm -rf .venv-lock build
+	rm -rf .venv-lock
 	@echo "constraints.txt refreshed: run 'make clean test' before committing it"
 
-# Test files are spread over the cores (pytest-xdist; a file's tests stay in one process, so
-# its module fixtures are built once).
 test: install
-	$(BIN)/pytest -q -n auto --dist loadfile
+	$(BIN)/pytest -q
 
 test-all: install
-	$(BIN)/pytest -q -n auto --dist loadfile -m ''
+	$(BIN)/pytest -q -m ''
 
 demo: install
 	$(BIN)/tablegen build S1002 UIC60 --out tables/S1002_UIC60.zarr --resume

@@ -1,6 +1,6 @@
 """The table layout (docs/FORMAT.md), in one place: names, dimensions, units, version, checks.
 
-`tablegen.writer` writes with these names and `lookup.table` reads with them; nothing else
+`tablegen.table.writer` writes with these names and `lookup.table` reads with them; nothing else
 should spell an array name or a unit. Everything is SI (m, rad, N, Pa, 1/m).
 
 Storage: a zarr v3 group (default) or an HDF5 file with the same hierarchy. Root attributes of an

@@ -7,7 +7,7 @@ the operation, used for the ratios and targets) and the wall time (``wall_second
 which on a machine shared with other jobs also holds the time spent waiting for a core):
 
 - ``fastsim_table``, ``fastsim_20x20``: direct normalised FASTSIM per contact at the table's
-  discretisation (attrs ``fastsim``) and at 20 x 20, `tablegen.fastsim.fastsim_normalised_batch`
+  discretisation (attrs ``fastsim``) and at 20 x 20, `tablegen.mechanics.fastsim.fastsim_normalised_batch`
   with one numba thread (the numba code alone, no Python per call);
 - ``fastsim_scalar``: one Python call of `fastsim_normalised` at the table's discretisation;
 - ``creep_lookup``: `lookup.kernels.creep_kernel` per query, random (a/b, ux, uy, uphi);
@@ -27,7 +27,7 @@ which on a machine shared with other jobs also holds the time spent waiting for 
 - ``scalar_forces_call``: one Python call of `Table.forces` at a single pose (the overhead a
   dynamics code pays when it does not batch);
 - ``build_pose``, ``build_creep_point``: the builder's task functions on a small block
-  (`tablegen.build.pose_task` over a ty line, `creep_task` at one a/b), per pose and per creep
+  (`tablegen.table.build.pose_task` over a ty line, `creep_task` at one a/b), per pose and per creep
   point, one process;
 - ``memory``: bytes of the arrays the loaded table keeps (kernel arguments).
 

@@ -3,7 +3,7 @@
 This is the reference the tables are checked against, and the table builder calls the same
 functions (:func:`pose_contacts` fills the pose table), so a table node equals a direct call.
 Load sharing between simultaneous contacts uses the runtime's multi-Hertzian rule
-(:func:`lookup.kernels.share_load`), the one place it is written. SI units; signs as in
+(:func:`lookup.physics.share_load`), the one place it is written. SI units; signs as in
 docs/CONVENTIONS.md (forces of the rail on the wheel, contact frame, left pair).
 """
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lookup.kernels import share_load
+from lookup.physics import share_load
 from tablegen.contact.placement import Placement
 from tablegen.contact.search import search_batch
 from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim
