@@ -1,5 +1,6 @@
-"""Contact physics of the runtime, shared with the direct path (`tablegen.mechanics.direct`): load sharing
-between simultaneous contacts, Hertz scaling, the track-frame resultant. SI units throughout.
+"""Contact physics of the runtime, shared with the direct path (`tablegen.mechanics.direct`):
+load sharing between simultaneous contacts, Hertz scaling, the track-frame resultant. SI units
+throughout.
 
 * `share_load`: the multi-Hertzian rule. Contacts k (slots) with gaps gap_k (m) and Hertz
   stiffnesses k_k (N/m^1.5) share a total normal load N (N) through one common approach delta

@@ -7,8 +7,9 @@ the operation, used for the ratios and targets) and the wall time (``wall_second
 which on a machine shared with other jobs also holds the time spent waiting for a core):
 
 - ``fastsim_table``, ``fastsim_20x20``: direct normalised FASTSIM per contact at the table's
-  discretisation (attrs ``fastsim``) and at 20 x 20, `tablegen.mechanics.fastsim.fastsim_normalised_batch`
-  with one numba thread (the numba code alone, no Python per call);
+  discretisation (attrs ``fastsim``) and at 20 x 20,
+  `tablegen.mechanics.fastsim.fastsim_normalised_batch` with one numba thread (the numba code
+  alone, no Python per call);
 - ``fastsim_scalar``: one Python call of `fastsim_normalised` at the table's discretisation;
 - ``creep_lookup``: `lookup.kernels.creep_kernel` per query, random (a/b, ux, uy, uphi);
 - ``rgi``: `scipy.interpolate.RegularGridInterpolator` (linear) batched on the same creep grid

@@ -39,8 +39,9 @@ ones by zero: the limit along ``u_i = c s_i / (1 - |s_i|)``, ``s_i -> +-1`` at e
 for all infinite components (one common creep scale ``c``). A single infinite component
 gives ``(fx, fy) = -sign(u) e`` (``|f| = 1``).
 
-Measured (``NUMBA_CACHE_DIR=.numba_cache python -m tablegen.mechanics.fastsim``, 2-core machine): max
-error over (fx, fy, mz) in units of mu N (mz: mu N sqrt(ab)) against 8192 x 512, nx = ny:
+Measured (``NUMBA_CACHE_DIR=.numba_cache python -m tablegen.mechanics.fastsim``, 2-core
+machine): max error over (fx, fy, mz) in units of mu N (mz: mu N sqrt(ab)) against 8192 x 512,
+nx = ny:
 
     case (ux, uy, uphi, a/b)       16       32       64       128      256
     midpoint (2, 0, 0, 1)          2.2e-3   5.2e-4   1.2e-4   3.0e-5   7.2e-6   order 2
