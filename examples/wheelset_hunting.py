@@ -76,6 +76,7 @@ from lookup.kernels import (
     slot_count,
 )
 from lookup.kinematics import creepages_point
+from lookup.physics import track_forces
 
 __all__ = [
     "NoContactError",
@@ -246,8 +247,7 @@ def _wheel(args, right, y, roll, psi, ydot, zdot, psidot, roll_rate, V, omega, Q
             cg = math.cos(g)
             sg = math.sin(g)
             fx = out[s, _FX]
-            fy_track = out[s, _FY] * cg - side * out[s, _N] * sg
-            fz_track = side * out[s, _FY] * sg + out[s, _N] * cg
+            fy_track, fz_track = track_forces(out[s, _FY], out[s, _N], g, right)
             y_axle = out[s, _YO] - y
             x_arm = out[s, _XO] - axle_x * y_axle  # track-x of the contact from the centre
             mz += x_arm * fy_track - y_axle * fx + out[s, _MZ] * cg

@@ -81,7 +81,7 @@ BENCH_FIELDS: dict[str, str] = {
     "memory": "memory of the loaded table (bytes)",
 }
 
-#: Printed ratios: name -> (numerator, denominator, issue 6 target or None).
+#: Printed ratios: name -> (numerator, denominator, speed target or None).
 RATIOS: dict[str, tuple[str, str, float | None]] = {
     "direct FASTSIM (table disc.) / creep lookup": ("fastsim_table", "creep_lookup", 1000.0),
     "direct FASTSIM 20x20 / creep lookup": ("fastsim_20x20", "creep_lookup", 50.0),
@@ -89,7 +89,7 @@ RATIOS: dict[str, tuple[str, str, float | None]] = {
     "direct FASTSIM (table disc.) / forces per contact": ("fastsim_table", "forces_contact", None),
 }
 
-#: Issue 6 speed targets, seconds per operation.
+#: Speed targets, seconds per operation.
 TARGETS = {"creep_lookup": 60e-9, "forces_contact": 250e-9, "user_numba_creep": 150e-9}
 
 
@@ -348,7 +348,7 @@ def format_bench(result: dict[str, Any]) -> str:
         t = RATIOS[name][2]
         tail = "" if t is None else f"   (target >= {t:g}: {'met' if v >= t else 'NOT met'})"
         lines.append(f"  {v:10.1f} x  {name}{tail}")
-    lines.append("issue 6 targets (CPU time):")
+    lines.append("speed targets (CPU time):")
     for k, t in result["targets"].items():
         lines.append(f"  {k:<18s} {_fmt_time(t['value'])}  target <= {_fmt_time(t['target'])}"
                      f"  {'met' if t['met'] else 'NOT met'}")
