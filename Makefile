@@ -28,14 +28,16 @@ lock:
 	.venv-lock/bin/pip install -q '.[dev]'
 	{ echo "# Exact versions for make install (make lock refreshed them; CPython $$(.venv-lock/bin/python -c 'import platform; print(platform.python_version(), platform.machine())'), $$(date -u +%Y-%m-%d))."; \
 	  .venv-lock/bin/pip freeze --all --exclude wheelrail-tables | sort -f; } > constraints.txt
-	rm -rf .venv-lock
+	rm -rf .venv-lock build
 	@echo "constraints.txt refreshed: run 'make clean test' before committing it"
 
+# Test files are spread over the cores (pytest-xdist; a file's tests stay in one process, so
+# its module fixtures are built once).
 test: install
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist loadfile
 
 test-all: install
-	$(BIN)/pytest -q -m ''
+	$(BIN)/pytest -q -n auto --dist loadfile -m ''
 
 demo: install
 	$(BIN)/tablegen build S1002 UIC60 --out tables/S1002_UIC60.zarr --resume
