@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,8 +27,7 @@ from tablegen.check.sampling import (
 from tablegen.contact.placement import Placement
 from tablegen.errors import TablegenError
 from tablegen.mechanics.direct import DirectForces, Material, contact_forces, pose_contacts
-from tablegen.mechanics.fastsim import fastsim, fastsim_normalised_batch
-from tablegen.mechanics.kalker import creep_coefficients
+from tablegen.mechanics.fastsim import fastsim_normalised_batch
 from tablegen.profiles import Profile, load
 
 __all__ = ["MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "CheckError", "DirectModel",
@@ -121,21 +120,12 @@ def direct_model(table: Table) -> DirectModel:
 def direct_forces(model: DirectModel, ty: float, roll: float, yaw: float, N: float, xi: float,
                   eta: float, phi: float, mu: float) -> DirectForces:
     """The direct path at one pose with the table's FASTSIM (scheme, bound, nx, ny):
-    `tablegen.mechanics.direct.contact_forces`, whose FASTSIM has the parabolic traction bound;
-    for a table of another bound the tangential forces of its loaded contacts are recomputed
-    with that bound (same semi-axes, loads, creepages and Kalker coefficients). Raises
-    ValueError where there is no Hertzian contact."""
-    d = contact_forces(model.wheel, model.rail, ty, roll, yaw, N, xi, eta, phi, mu,
-                       model.placement, model.material, nx=model.nx, ny=model.ny,
-                       scheme=model.scheme, max_contacts=model.max_contacts)
-    if model.bound == "parabolic" or d.N.size == 0:
-        return d
-    c = creep_coefficients(d.a / d.b, model.material.nu)
-    n = d.N.shape
-    Fx, Fy, Mz = fastsim(d.a, d.b, np.full(n, xi), np.full(n, eta), np.full(n, phi), d.N, mu,
-                         model.material.G, c.c11, c.c22, c.c23, nx=model.nx, ny=model.ny,
-                         scheme=model.scheme, bound=model.bound)
-    return replace(d, Fx=Fx, Fy=Fy, Mz=Mz)
+    `tablegen.mechanics.direct.contact_forces`. Raises ValueError where there is no Hertzian
+    contact."""
+    return contact_forces(model.wheel, model.rail, ty, roll, yaw, N, xi, eta, phi, mu,
+                          model.placement, model.material, nx=model.nx, ny=model.ny,
+                          scheme=model.scheme, max_contacts=model.max_contacts,
+                          bound=model.bound)
 
 
 def stats(err: np.ndarray) -> dict[str, float | int | None]:

@@ -110,10 +110,12 @@ class DirectForces:
 def contact_forces(wheel: Profile, rail: Profile, ty: float, roll: float, yaw: float,
                    N: float, xi, eta, phi, mu: float, placement: Placement | None = None,
                    material: Material | None = None, nx: int = TABLE_NX, ny: int = TABLE_NY,
-                   scheme: str = "midpoint", max_contacts: int = 4) -> DirectForces:
+                   scheme: str = "midpoint", max_contacts: int = 4,
+                   bound: str = "parabolic") -> DirectForces:
     """Direct path at one pose: search, share the total normal load ``N`` (N) among the
     candidates (multi-Hertz: N_k = k_k (δ − gap_k)^1.5), Hertz at each N_k (exact solve, not the
-    table's per-unit-load scaling), Kalker, FASTSIM.
+    table's per-unit-load scaling), Kalker, FASTSIM (``nx`` × ``ny``, ``scheme``, traction
+    ``bound`` as in `tablegen.mechanics.fastsim.fastsim`).
 
     ``xi``, ``eta`` (-), ``phi`` (1/m): creepages of each contact in its contact frame (scalars
     apply to every contact, or arrays over the candidates in wheel order); ``mu`` friction.
@@ -136,7 +138,7 @@ def contact_forces(wheel: Profile, rail: Profile, ty: float, roll: float, yaw: f
     a, b = h.a, h.b
     Fx, Fy, Mz = fastsim(a, b, xi[on], eta[on], phi[on], Nk[on], mu, material.G,
                          p["c11"][0][on], p["c22"][0][on], p["c23"][0][on], nx=nx, ny=ny,
-                         scheme=scheme)
+                         scheme=scheme, bound=bound)
     return DirectForces(Fx=Fx, Fy=Fy, Mz=Mz, N=Nk[on], a=a, b=b, p0=h.p0,
                         gamma=p["gamma"][0][on], y_wheel=p["y_wheel"][0][on],
                         y_rail=p["y_rail"][0][on], gap=p["gap"][0][on], approach=float(delta))
