@@ -1,4 +1,5 @@
-"""`--force` replaces a table, never anything else: a user's folder or file survives it."""
+"""`--force` replaces a table, never anything else: a user's folder or file survives it, and
+the refused build leaves no work folder behind."""
 
 from click.testing import CliRunner
 
@@ -20,3 +21,4 @@ def test_force_refuses_a_folder_or_file_that_is_not_a_table_and_deletes_nothing(
     assert (folder / "thesis.tex").read_text() == "x" and sorted(folder.iterdir()) == [
         folder / "thesis.tex"]
     assert plain.read_text() == "y"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d", "plain.txt"]  # no work debris

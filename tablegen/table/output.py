@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from lookup.format import TableError, is_complete
+from lookup.format import TableError, is_complete, storage_format
 from tablegen.errors import TablegenError
 
 __all__ = ["BuildError", "NothingToResume", "TableExistsError", "check_output", "work_dir"]
@@ -38,10 +38,17 @@ def check_output(out: Path, resume: bool, force: bool) -> None:
 
     An existing table is replaced only with ``force`` and finished only with ``resume``
     (`TableExistsError`); a complete table with no work folder has nothing to resume
-    (`NothingToResume`); the nearest existing folder on the way to ``out`` must be writable
-    (`BuildError`).
+    (`NothingToResume`); an existing path that is not a table (a user's folder or file) is
+    never touched, whatever the options (`BuildError`, before anything is written); the nearest
+    existing folder on the way to ``out`` must be writable (`BuildError`).
     """
     out = Path(out)
+    if out.exists():
+        try:
+            storage_format(out)
+        except TableError as exc:
+            raise BuildError(f"{exc}: --force replaces only a table and --resume finishes only "
+                             "one; choose another --out") from None
     if out.exists() and not resume and not force:
         if is_complete(out):
             raise TableExistsError(f"{out}: a complete table exists; use --force to replace it")
