@@ -38,3 +38,15 @@ def test_build_refuses_an_existing_table_without_loading_the_builder(tmp_path):
                          text=True, cwd=tmp_path)
     assert "an incomplete table exists" in res.stdout, res.stdout + res.stderr
     assert "heavy []" in res.stdout, res.stdout
+
+
+@pytest.mark.parametrize("option, text", [("--roll", "-1:1:1e-300"), ("--ty", "-12:12:1e-9"),
+                                          ("--ty", "-12:12:1e-7")])
+def test_a_step_in_the_wrong_unit_is_refused_before_anything_is_allocated(option, text,
+                                                                           tmp_path):
+    # these once allocated 179 GiB (MemoryError) or 3.9 GB just to count the nodes
+    args = ["build", "S1002", "UIC60", option, text, "--out", str(tmp_path / "t.zarr")]
+    res = subprocess.run([sys.executable, "-c", _CODE.format(args=args)], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert f"{option} '{text}'" in res.stdout and "nodes per axis" in res.stdout, res.stdout
+    assert "heavy []" in res.stdout and list(tmp_path.iterdir()) == [], res.stdout

@@ -38,6 +38,11 @@ class GridError(TablegenError, ValueError):
     """A grid specification that cannot be built (empty, inverted, too large)."""
 
 
+MAX_AXIS_NODES = 1_000_000
+"""Nodes an axis may have (the default pose grid has 121, 41 and 9): a step typed in the wrong
+unit is refused before anything is allocated."""
+
+
 @dataclass(frozen=True)
 class Axis:
     """A uniform axis from ``start`` to ``stop`` (inclusive) with ``step``, in SI units."""
@@ -54,6 +59,10 @@ class Axis:
             raise GridError(f"axis {self.name}: inverted range {self.start} > {self.stop}")
         if self.step <= 0 and self.stop > self.start:
             raise GridError(f"axis {self.name}: step must be > 0, got {self.step}")
+        if self.stop > self.start and (self.stop - self.start) / self.step > MAX_AXIS_NODES:
+            raise GridError(f"axis {self.name}: {(self.stop - self.start) / self.step:.3g} steps "
+                            f"of {self.step:g} (SI) exceed {MAX_AXIS_NODES} nodes per axis: use "
+                            "a larger step")
 
     def values(self) -> np.ndarray:
         """Node coordinates; the end point is included (rounded onto the step)."""
@@ -85,7 +94,10 @@ def parse_range(text: str, name: str, scale: float) -> Axis:
         raise GridError(f"--{name}: inverted range {lo} > {hi} in {text!r}")
     if hi > lo and step <= 0:
         raise GridError(f"--{name}: step must be positive, got {step} in {text!r}")
-    return Axis(name, lo * scale, hi * scale, step * scale)
+    try:
+        return Axis(name, lo * scale, hi * scale, step * scale)
+    except GridError as exc:
+        raise GridError(f"--{name} {text!r}: {exc}") from None
 
 
 @dataclass(frozen=True)
