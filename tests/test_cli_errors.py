@@ -25,7 +25,7 @@ from tablegen.profiles import (
     UnknownProfileError,
 )
 from tablegen.table.grid import GridError
-from tablegen.table.output import BuildError, NothingToResume, TableExistsError
+from tablegen.table.output import BuildError, NotATableError, NothingToResume, TableExistsError
 
 ERRORS = {  # class -> the built-in bases callers may catch it by
     CheckError: (ValueError,),
@@ -44,6 +44,7 @@ ERRORS = {  # class -> the built-in bases callers may catch it by
     MissingExtraError: (ModuleNotFoundError, ImportError),
     BuildError: (RuntimeError,),
     NothingToResume: (RuntimeError,),
+    NotATableError: (RuntimeError, TableError, ValueError),
     TableExistsError: (RuntimeError, TableError, ValueError),
 }
 

@@ -13,7 +13,8 @@ from pathlib import Path
 from lookup.format import TableError, is_complete, storage_format
 from tablegen.errors import TablegenError
 
-__all__ = ["BuildError", "NothingToResume", "TableExistsError", "check_output", "work_dir"]
+__all__ = ["BuildError", "NotATableError", "NothingToResume", "TableExistsError", "check_output",
+           "work_dir"]
 
 
 class BuildError(TablegenError, RuntimeError):
@@ -22,6 +23,10 @@ class BuildError(TablegenError, RuntimeError):
 
 class TableExistsError(BuildError, TableError):
     """The output already holds a table (complete: use force; incomplete: force or resume)."""
+
+
+class NotATableError(BuildError, TableError):
+    """The output path exists but is not a table (a user's folder or file): never touched."""
 
 
 class NothingToResume(BuildError):
@@ -39,16 +44,16 @@ def check_output(out: Path, resume: bool, force: bool) -> None:
     An existing table is replaced only with ``force`` and finished only with ``resume``
     (`TableExistsError`); a complete table with no work folder has nothing to resume
     (`NothingToResume`); an existing path that is not a table (a user's folder or file) is
-    never touched, whatever the options (`BuildError`, before anything is written); the nearest
-    existing folder on the way to ``out`` must be writable (`BuildError`).
+    never touched, whatever the options (`NotATableError`, before anything is written); the
+    nearest existing folder on the way to ``out`` must be writable (`BuildError`).
     """
     out = Path(out)
     if out.exists():
         try:
             storage_format(out)
         except TableError as exc:
-            raise BuildError(f"{exc}: --force replaces only a table and --resume finishes only "
-                             "one; choose another --out") from None
+            raise NotATableError(f"{exc}: --force replaces only a table and --resume finishes "
+                                 "only one; choose another --out") from None
     if out.exists() and not resume and not force:
         if is_complete(out):
             raise TableExistsError(f"{out}: a complete table exists; use --force to replace it")

@@ -35,7 +35,6 @@ from lookup.format import (
     TableError,
     decode_hdf5_attrs,
     manifest_entry,
-    storage_format,
 )
 from tablegen import __version__
 from tablegen.table.output import check_output
@@ -200,9 +199,7 @@ class TableWriter:
         if reserved:
             raise ValueError(f"root attributes {reserved} are set by the writer, not the caller")
         path = Path(path)
-        if path.exists():
-            storage_format(path)  # raises for a path that is not a table
-        check_output(path, resume=False, force=force)
+        check_output(path, resume=False, force=force)  # a path that is not a table: refused
         if path.exists():
             if path.is_dir():
                 shutil.rmtree(path)
