@@ -81,6 +81,22 @@ def _fmt_mm(v: float | None) -> str:
     help="write the contact angle function (chapter Fig. 4.17) as PNG",
 )
 @click.option(
+    "--export",
+    "export_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="write the contact-geometry table (both wheels: Δr, γ, radii, contact points, "
+    "curvatures, Hertz a, b at --load, c_ij; docs/FORMAT.md) as text",
+)
+@click.option(
+    "--load",
+    "load_kn",
+    type=click.FloatRange(0.1, 1000.0),
+    default=80.0,
+    show_default=True,
+    help="wheel load of the exported Hertz semi-axes [kN]",
+)
+@click.option(
     "--csv",
     "csv_path",
     type=click.Path(dir_okay=False, path_type=Path),
@@ -88,7 +104,8 @@ def _fmt_mm(v: float | None) -> str:
     help="write the functions over y as CSV (mm, rad, mrad columns)",
 )
 def geometry_command(
-    wheel, rail, inclination, gauge, flange_back, r0, y_max, step, amplitude, plot_path, csv_path
+    wheel, rail, inclination, gauge, flange_back, r0, y_max, step, amplitude, plot_path,
+    export_path, load_kn, csv_path
 ):
     """Rigid-wheelset geometry of WHEEL on RAIL (profile names or files): flange contact
     (half play), contact jumps, Δr and EN 15302 equivalent conicity.
@@ -144,6 +161,13 @@ def geometry_command(
         f"equivalent conicity at {amplitude:g} mm amplitude: EN 15302 tan γe = "
         f"{tan_ge:.4f}; secant Δr/2y = {secant:.4f}"
     )
+    if export_path is not None:
+        from tablegen.geometry_export import write_geometry_table
+        from tablegen.mechanics.direct import Material
+
+        write_geometry_table(export_path, wf, w.name, r.name, placement, Material(),
+                             load_kn * 1e3)
+        click.echo(f"wrote {export_path}")
     if csv_path is not None:
         _write_csv(csv_path, wf)
         click.echo(f"wrote {csv_path}")

@@ -105,6 +105,8 @@ class WheelsetFunctions:
     from the axle plane (m, contact locus; 0 without yaw).
     second_gap_*: undeformed gap (m) of the next-lowest candidate contact of that wheel, the
     closeness to two-point contact (inf where the wheel has a single candidate).
+    A_*, B_*: relative curvatures of the contact (1/m; A along the rolling direction, B
+    lateral, the Hertz ellipse's inputs: `tablegen.mechanics.direct.contact_properties`).
     jumps: the contact jumps of both wheels (ContactJump), sorted by y.
     flange_left: the smallest y > 0 at which γ_left reaches FLANGE_ANGLE (m) and flange_right
     the largest y < 0 at which γ_right does (m, negative), or None outside the sampled y.
@@ -131,6 +133,10 @@ class WheelsetFunctions:
     x_contact_right: np.ndarray
     second_gap_left: np.ndarray
     second_gap_right: np.ndarray
+    A_left: np.ndarray
+    A_right: np.ndarray
+    B_left: np.ndarray
+    B_right: np.ndarray
     jumps: tuple[ContactJump, ...]
     flange_left: float | None
     flange_right: float | None
@@ -270,6 +276,8 @@ def _states(
         out[f"y_contact_{side}"] = sign * r["y"][rows, k0]
         out[f"z_contact_{side}"] = r["z"][rows, k0]
         out[f"x_contact_{side}"] = r["x"][rows, k0]
+        out[f"A_{side}"] = r["A"][rows, k0]
+        out[f"B_{side}"] = r["B"][rows, k0]
     out["delta_r"] = out["r_left"] - out["r_right"]
     return out
 
