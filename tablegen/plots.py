@@ -33,54 +33,58 @@ def _save(fig: Figure, path: str | os.PathLike) -> None:
 
 
 def plot_contact_angle_function(
-    wf: WheelsetFunctions, path: str | os.PathLike, title: str | None = None
-) -> None:
+    wf: WheelsetFunctions, path: str | os.PathLike, title: str | None = None,
+    degrees: bool = False,
+) -> Figure:
     """Contact angle function γ(ty) of both wheels with the contact jumps (chapter Fig. 4.17).
 
-    γ_left and γ_right (rad) over the wheelset shift ty (mm); every jump of the left wheel is
-    a dotted vertical line, the flange contacts (half play) dashed and annotated.
+    γ_left and γ_right (rad, or degrees with ``degrees``) over the wheelset shift ty (mm);
+    every jump of either wheel is a dotted vertical line in that wheel's colour, annotated
+    with its shift; the flange contacts are dashed and the shifts beyond them (beyond the half
+    play: flange contact) shaded. Returns the saved figure.
     """
+    k = 180.0 / np.pi if degrees else 1.0
     fig = Figure(figsize=(8.0, 4.8))
     ax = fig.add_subplot()
     y_mm = 1e3 * wf.y
-    ax.plot(y_mm, wf.gamma_left, color="C0", lw=1.6, label="left wheel γ_L")
-    ax.plot(y_mm, wf.gamma_right, color="C1", lw=1.2, ls="--", label="right wheel γ_R")
-    n_left = 0
+    ax.plot(y_mm, k * wf.gamma_left, color="C0", lw=1.6, label="left wheel γ_L")
+    ax.plot(y_mm, k * wf.gamma_right, color="C1", lw=1.2, ls="--", label="right wheel γ_R")
     for jump in wf.jumps:
-        if jump.side != "left" or jump.to_flange:
-            continue
-        n_left += 1
-        ax.axvline(1e3 * jump.y, color="0.5", ls=":", lw=1.0)
-        ax.annotate(
-            f"jump {n_left}\n{1e3 * jump.y:.2f} mm",
-            (1e3 * jump.y, 1.02),
-            xycoords=("data", "axes fraction"),
-            ha="center",
-            va="bottom",
-            fontsize=8,
-        )
-    for y_f in (wf.flange_left, wf.flange_right):
-        if y_f is not None:
-            ax.axvline(1e3 * y_f, color="k", ls="--", lw=0.8)
+        color = "C0" if jump.side == "left" else "C1"
+        ax.axvline(1e3 * jump.y, color=color, ls=":", lw=1.0, gid="jump")
+        ax.annotate(f"{1e3 * jump.y:+.2f}", (1e3 * jump.y, 1.01),
+                    xycoords=("data", "axes fraction"), ha="center", va="bottom", fontsize=7,
+                    color=color, rotation=90)
+    lo, hi = y_mm[0], y_mm[-1]
+    shade = {"color": "0.88", "zorder": 0, "lw": 0, "gid": "beyond_half_play"}
+    if wf.flange_left is not None:
+        ax.axvline(1e3 * wf.flange_left, color="k", ls="--", lw=0.8)
+        ax.axvspan(1e3 * wf.flange_left, hi, label="beyond the half play (flange contact)",
+                   **shade)
+    if wf.flange_right is not None:
+        ax.axvline(1e3 * wf.flange_right, color="k", ls="--", lw=0.8)
+        ax.axvspan(lo, 1e3 * wf.flange_right, **shade)
     if wf.half_play is not None:
         ax.annotate(
             f"1/2 play = {1e3 * wf.half_play:.2f} mm",
-            (1e3 * wf.flange_left, 0.5 * (FLANGE_ANGLE + 1.3)),
+            (1e3 * wf.flange_left, k * 0.5 * (FLANGE_ANGLE + 1.3)),
             xytext=(-12, 0),
             textcoords="offset points",
             ha="right",
             fontsize=9,
         )
     ax.set_xlabel("wheelset lateral shift ty (mm)")
-    ax.set_ylabel("contact angle γ (rad)")
-    ax.set_ylim(0.0, max(1.5, float(np.nanmax([wf.gamma_left.max(), wf.gamma_right.max()]))))
-    ax.set_xlim(y_mm[0], y_mm[-1])
+    ax.set_ylabel("contact angle γ (°)" if degrees else "contact angle γ (rad)")
+    top = max(1.5, float(np.nanmax([wf.gamma_left.max(), wf.gamma_right.max()])))
+    ax.set_ylim(0.0, k * top)
+    ax.set_xlim(lo, hi)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper center", fontsize=9)
     if title:
-        ax.set_title(title, fontsize=10, pad=28)
+        ax.set_title(title, fontsize=10, pad=30)
     fig.tight_layout()
     _save(fig, path)
+    return fig
 
 
 def plot_delta_r(wf: WheelsetFunctions, path: str | os.PathLike, title: str | None = None) -> None:
@@ -109,17 +113,33 @@ def plot_delta_r(wf: WheelsetFunctions, path: str | os.PathLike, title: str | No
 
 
 def plot_wheelset_table(wheelset: dict[str, np.ndarray], path: str | os.PathLike,
-                        title: str | None = None) -> None:
-    """Δr(ty) (mm) and the EN 15302 equivalent conicity over the amplitude (mm), from a table's
-    ``wheelset/`` group (`lookup.Table.wheelset`)."""
+                        title: str | None = None, half_play: float | None = None) -> Figure:
+    """Δr(ty) (mm) with the equivalent cone's 2 λ ty (λ = tan γe at ŷ = 3 mm), and the
+    EN 15302 equivalent conicity over the amplitude (mm), from a table's ``wheelset/`` group
+    (`lookup.Table.wheelset`). With ``half_play`` (m) the conicity is drawn only up to the
+    flange contact (beyond it the wheelset runs on its flanges). Returns the saved figure."""
     fig = Figure(figsize=(10.0, 4.2))
     ax, bx = fig.subplots(1, 2)
-    ax.plot(1e3 * wheelset["y"], 1e3 * wheelset["delta_r"], color="C0", lw=1.4)
+    y = 1e3 * wheelset["y"]
+    ax.plot(y, 1e3 * wheelset["delta_r"], color="C0", lw=1.4, label="Δr")
+    amp, con = 1e3 * wheelset["amplitude"], wheelset["conicity"]
+    if amp[0] <= 3.0 <= amp[-1]:
+        lam = float(np.interp(3.0, amp, con))
+        reach = 3.0 if half_play is None else 1e3 * half_play
+        yy = np.array([-reach, reach])
+        ax.plot(yy, 2.0 * lam * yy, color="0.3", ls="--", lw=1.0, gid="equivalent_cone",
+                label=f"equivalent cone 2 λ ty, λ = tan γe(3 mm) = {lam:.3f}")
     ax.set_xlabel("wheelset lateral shift ty (mm)")
     ax.set_ylabel("rolling radius difference Δr = r_L − r_R (mm)")
     ax.grid(alpha=0.3)
-    amp, con = 1e3 * wheelset["amplitude"], wheelset["conicity"]
-    bx.plot(amp, con, "o-", color="C3", ms=3, lw=1.2)
+    ax.legend(loc="upper left", fontsize=8)
+    keep = np.ones(amp.size, dtype=bool) if half_play is None else amp <= 1e3 * half_play
+    bx.plot(amp[keep], con[keep], "o-", color="C3", ms=3, lw=1.2, gid="conicity")
+    if half_play is not None:
+        bx.axvline(1e3 * half_play, color="k", ls="--", lw=0.8)
+        bx.annotate("flange contact (1/2 play)", (1e3 * half_play, 0.03),
+                    xycoords=("data", "axes fraction"), xytext=(-4, 0),
+                    textcoords="offset points", ha="right", fontsize=8)
     bx.axvline(3.0, color="0.4", ls=":", lw=1.0)
     bx.annotate("ŷ = 3 mm (EN 15302 reference)", (3.0, 0.97), xycoords=("data", "axes fraction"),
                 xytext=(4, 0), textcoords="offset points", fontsize=8, va="top")
@@ -131,6 +151,7 @@ def plot_wheelset_table(wheelset: dict[str, np.ndarray], path: str | os.PathLike
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     _save(fig, path)
+    return fig
 
 
 def plot_contact_points(wheel, rail, geometry: dict[str, np.ndarray], ty: np.ndarray,
@@ -294,7 +315,8 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     ws = table.wheelset()
     if ws:
         p = out / "delta_r_conicity.png"
-        plot_wheelset_table(ws, p, title=f"rolling radius difference and conicity, {desc}")
+        plot_wheelset_table(ws, p, title=f"rolling radius difference and conicity, {desc}",
+                            half_play=wf.half_play)
         paths.append(str(p))
     ty = table.ty[np.linspace(0, table.ty.size - 1, min(table.ty.size, 61)).round().astype(int)]
     geo = table.geometry(ty, 0.0, 0.0, outside="clamp")

@@ -80,6 +80,7 @@ def _fmt_mm(v: float | None) -> str:
     default=None,
     help="write the contact angle function (chapter Fig. 4.17) as PNG",
 )
+@click.option("--degrees", is_flag=True, help="contact angles of the --plot in degrees")
 @click.option(
     "--export",
     "export_path",
@@ -105,7 +106,7 @@ def _fmt_mm(v: float | None) -> str:
 )
 def geometry_command(
     wheel, rail, inclination, gauge, flange_back, r0, y_max, step, amplitude, plot_path,
-    export_path, load_kn, csv_path
+    degrees, export_path, load_kn, csv_path
 ):
     """Rigid-wheelset geometry of WHEEL on RAIL (profile names or files): flange contact
     (half play), contact jumps, Δr and EN 15302 equivalent conicity.
@@ -174,5 +175,5 @@ def geometry_command(
     if plot_path is not None:
         from tablegen.plots import plot_contact_angle_function
 
-        plot_contact_angle_function(wf, plot_path, title=title)
+        plot_contact_angle_function(wf, plot_path, title=title, degrees=degrees)
         click.echo(f"wrote {plot_path}")
