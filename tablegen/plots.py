@@ -19,7 +19,9 @@ FigureCanvasAgg = require("matplotlib.backends.backend_agg", "plot", _FIGURES).F
 __all__ = [
     "plot_check_errors",
     "plot_contact_angle_function",
+    "creep_curves",
     "plot_contact_points",
+    "plot_creep_curves",
     "plot_creep_saturation",
     "plot_delta_r",
     "plot_table",
@@ -234,6 +236,73 @@ def plot_creep_saturation(table, path: str | os.PathLike, reference: dict | None
     _save(fig, path)
 
 
+def creep_curves(table, model, N: float = 80e3, mu: float = 0.3, n: int = 41) -> dict | None:
+    """Creep curves of the table's centred tread contact (load ``N`` in N, friction ``mu``)
+    through the table and through the direct FASTSIM of ``model`` (`tablegen.check.DirectModel`,
+    the table's own scheme, bound and discretisation): four sweeps from no slip to saturation,
+    pure xi (-), pure eta (-), pure phi (1/m) and phi again for Mz. Returns
+    ``{"contact": {...}, "sweeps": {name: (x, table (n, 3), direct (n, 3))}}`` with Fx, Fy (N),
+    Mz (N m) columns, or None where the table has no contact at the centred pose."""
+    from lookup.similarity import hertz_reduced_creepages
+    from tablegen.mechanics.fastsim import fastsim
+
+    ty0 = float(np.clip(0.0, table.ty[0], table.ty[-1]))
+    g = table.geometry(ty0, 0.0, 0.0, outside="clamp")
+    ok = np.flatnonzero(g["valid"] & (g["gap"] == 0.0))
+    if ok.size == 0:
+        return None
+    k = int(ok[0])
+    a, b = g["a1"][k] * np.cbrt(N), g["b1"][k] * np.cbrt(N)
+    cij = tuple(float(g[c][k]) for c in ("c11", "c22", "c23"))
+    x = np.linspace(0.0, 1.0, n)
+    zero = np.zeros(n)
+    sweeps = {"Fx(xi)": (10e-3 * x, zero, zero), "Fy(eta)": (zero, 10e-3 * x, zero),
+              "Fy(phi)": (zero, zero, 3.0 * x)}
+    out = {}
+    for name, (xi, eta, phi) in sweeps.items():
+        u = np.array([hertz_reduced_creepages(a, b, N, mu, table.G, *cij, p, q, r)
+                      for p, q, r in zip(xi, eta, phi, strict=True)])
+        f = table.creep(np.full(n, a / b), u[:, 0], u[:, 1], u[:, 2], outside="clamp")
+        scale = mu * N
+        tab = np.column_stack([f.fx * scale, f.fy * scale, f.mz * scale * np.sqrt(a * b)])
+        d = fastsim(a, b, xi, eta, phi, N, mu, table.G, *cij, nx=model.nx, ny=model.ny,
+                    scheme=model.scheme, bound=model.bound)
+        out[name] = ({"Fx(xi)": xi, "Fy(eta)": eta}.get(name, phi), tab, np.column_stack(d))
+    return {"contact": {"a": a, "b": b, "N": N, "mu": mu, "c": cij}, "sweeps": out}
+
+
+def plot_creep_curves(curves: dict, path: str | os.PathLike, title: str | None = None) -> Figure:
+    """Creep curves as engineers read them (`creep_curves`): −Fx over ξ (‰), −Fy over η (‰),
+    −Fy and Mz over the spin φ (1/m); the table as lines, the direct FASTSIM as markers, μN
+    dotted. Returns the saved figure."""
+    c = curves["contact"]
+    muN = c["mu"] * c["N"]
+    fig = Figure(figsize=(12.0, 3.9))
+    axs = fig.subplots(1, 4)
+    panels = (("Fx(xi)", 0, 1e3, "longitudinal creepage ξ (‰)", "−Fx (kN)", -1e-3),
+              ("Fy(eta)", 1, 1e3, "lateral creepage η (‰)", "−Fy (kN)", -1e-3),
+              ("Fy(phi)", 1, 1.0, "spin φ (1/m)", "−Fy (kN)", -1e-3),
+              ("Fy(phi)", 2, 1.0, "spin φ (1/m)", "Mz (N m)", 1.0))
+    for ax, (name, col, kx, xl, yl, ky) in zip(axs, panels, strict=True):
+        x, tab, direct = curves["sweeps"][name]
+        ax.plot(kx * x, ky * tab[:, col], color="C0", lw=1.5, label="table (lookup)",
+                gid="table")
+        ax.plot(kx * x, ky * direct[:, col], "o", color="C3", ms=3, mfc="none",
+                label="direct FASTSIM", gid="direct")
+        if col < 2:
+            ax.axhline(1e-3 * muN, color="0.5", ls=":", lw=0.8)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=8, loc="lower right")
+    head = (f"centred tread contact: N = {1e-3 * c['N']:.0f} kN, μ = {c['mu']:g}, "
+            f"a = {1e3 * c['a']:.2f} mm, b = {1e3 * c['b']:.2f} mm (μN dotted)")
+    fig.suptitle(f"{title}\n{head}" if title else head, fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    return fig
+
+
 def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
     """Error maps of a `tablegen.check.check_table` result (or its JSON): the creep-table error
     over the creepage magnitude and spin share, and over a/b, and the end-to-end error over ty,
@@ -292,7 +361,8 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
 def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     """All figures of a table into ``out_dir``: contact angle function with the jumps
     (Fig. 4.17, from the table's profiles and placement), Δr and conicity (the table's
-    wheelset group), contact points on the profiles, creep saturation. Returns the paths."""
+    wheelset group), contact points on the profiles, creep saturation, creep curves of the
+    centred tread contact against the direct FASTSIM. Returns the paths."""
     from pathlib import Path
 
     from tablegen.check import direct_model
@@ -327,6 +397,11 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     p = out / "creep_saturation.png"
     plot_creep_saturation(table, p, reference=_reference_contact(table))
     paths.append(str(p))
+    curves = creep_curves(table, model)
+    if curves is not None:
+        p = out / "creep_curves.png"
+        plot_creep_curves(curves, p, title=f"creep curves, {desc}")
+        paths.append(str(p))
     return paths
 
 

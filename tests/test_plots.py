@@ -8,9 +8,14 @@ import pytest
 from click.testing import CliRunner
 
 from lookup import open_table
-from tablegen.check import check_table, write_json
+from tablegen.check import check_table, direct_model, write_json
 from tablegen.cli import main
-from tablegen.plots import plot_check_errors, plot_creep_saturation
+from tablegen.plots import (
+    creep_curves,
+    plot_check_errors,
+    plot_creep_curves,
+    plot_creep_saturation,
+)
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -32,7 +37,8 @@ def test_plot_command_writes_every_figure(quick_table, check_json, tmp_path):
                                     "--check", str(check_json)])
     assert res.exit_code == 0, res.output
     names = {"contact_angle.png", "delta_r_conicity.png", "contact_points.png",
-             "creep_saturation.png", "check_creep_errors.png", "check_end_to_end_errors.png"}
+             "creep_saturation.png", "creep_curves.png", "check_creep_errors.png",
+             "check_end_to_end_errors.png"}
     assert {p.name for p in tmp_path.iterdir()} == names
     assert all(_is_png(tmp_path / n) for n in names)
 
@@ -63,3 +69,30 @@ def test_info_refuses_a_non_table(tmp_path):
     res = CliRunner().invoke(main, ["info", str(tmp_path / "x.zarr")])
     assert res.exit_code != 0
     assert "cannot open table" in res.output
+
+
+def test_creep_curves_follow_the_direct_path_from_linear_theory_to_saturation(quick_table,
+                                                                               tmp_path):
+    table = open_table(quick_table)
+    curves = creep_curves(table, direct_model(table))
+    c = curves["contact"]
+    muN = c["mu"] * c["N"]
+    G = table.G
+    for name, col in (("Fx(xi)", 0), ("Fy(eta)", 1)):
+        x, tab, direct = curves["sweeps"][name]
+        # the quick table's coarse creep grid errs by up to 2.5 % of mu N here
+        assert abs(tab[:, col] - direct[:, col]).max() < 0.04 * muN
+        # the first step (0.25 per mil, 17 % of the saturation creepage): just below Kalker's
+        # linear theory F = -G a b c_ii creepage (saturation only lowers it)
+        lin = -G * c["a"] * c["b"] * c["c"][col] * x[1]
+        assert 0.9 * abs(lin) < abs(direct[1, col]) < abs(lin)
+        assert abs(direct[-1, col]) == pytest.approx(muN, rel=0.01)  # 10 per mil: sliding
+    fig = plot_creep_curves(curves, tmp_path / "c.png")
+    assert _is_png(tmp_path / "c.png")
+    assert {ln.get_gid() for ln in fig.axes[0].get_lines()} >= {"table", "direct"}
+
+
+def test_dash_h_is_help_for_the_group_and_every_command():
+    for args in ([], ["build"], ["check"], ["geometry"], ["plot"]):
+        res = CliRunner().invoke(main, [*args, "-h"])
+        assert res.exit_code == 0 and res.output.startswith("Usage:"), (args, res.output)

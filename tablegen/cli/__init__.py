@@ -23,7 +23,7 @@ class _Group(click.Group):
             raise click.ClickException(str(exc)) from None
 
 
-@click.group(cls=_Group)
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="tablegen")
 def main() -> None:
     """Wheel-rail contact tables: build, check, inspect and plot."""
