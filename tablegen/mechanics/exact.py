@@ -1,0 +1,629 @@
+"""Kalker's exact theory of steady rolling on a Hertzian ellipse (elastic half-space,
+quasi-identical bodies): the tangential problem, discretised as CONTACT does.
+
+Sign convention (docs/CONVENTIONS.md, as :mod:`tablegen.mechanics.fastsim`): creepages
+``xi, eta`` (-) and spin ``phi`` (1/m) are the rigid slip of the wheel relative to the rail
+over the rolling speed, ``w_x = xi - phi y``, ``w_y = eta + phi x``; tractions ``p`` and the
+forces ``Fx, Fy`` (N), ``Mz`` (N m, about the contact centre) are those **of the rail on the
+wheel**. No-slip limit: ``Fx = -G a b c11 xi``, ``Fy = -G a b c22 eta - G (ab)^1.5 c23 phi``.
+
+Problem. Contact area: the Hertz ellipse ``x^2/a^2 + y^2/b^2 <= 1`` (a along the rolling
+direction x), normal pressure ``p_n = p0 sqrt(1 - x^2/a^2 - y^2/b^2)``, ``p0 = 3N/(2 pi a b)``
+(quasi-identical bodies: the tangential tractions do not change it). The contact moves in +x
+over both surfaces; a surface particle enters at the leading edge ``x = +a`` and leaves at
+``x = -a``, so the steady-state slip of the wheel relative to the rail over the speed V is
+
+    s = w - du/dx,    u = u_wheel - u_rail,
+
+with ``u`` the tangential displacement difference. Coulomb's law, with ``g = mu p_n``:
+``|p| <= g``; adhesion ``s = 0``; slip ``p = -g s/|s|``.
+
+Half-space. A point force ``Q`` on the surface of a half-space (shear modulus G, Poisson nu)
+displaces the surface tangentially by (Cerruti; Johnson, Contact Mechanics, 3.86)
+``u_x = Q_x/(2 pi G) ((1-nu)/r + nu X^2/r^3) + Q_y/(2 pi G) nu X Y/r^3`` (and x <-> y). The
+rail carries ``-p`` and its tangential response is the same function, so for equal materials
+``u = u_wheel - u_rail`` is twice one body's: the kernel is ``1/(pi G)`` times the bracket.
+Integrated in closed form over a rectangle of uniform traction (Love; Kalker 1990, App. B),
+with ``X, Y`` the offsets from the rectangle's corners, the primitives of ``1/r``, ``X^2/r^3``,
+``Y^2/r^3`` and ``X Y/r^3`` are ``X ln(Y+r) + Y ln(X+r)``, ``Y ln(X+r)``, ``X ln(Y+r)`` and
+``-r``, so the combined influence coefficients are the corner sums of
+
+    Kxx = (1-nu) X ln(Y+r) + Y ln(X+r),   Kyy = X ln(Y+r) + (1-nu) Y ln(X+r),   Kxy = -nu r,
+
+times ``1/(pi G)`` (``Kxy = Kyx``; ``ln(X+r)`` for ``X < 0`` is evaluated as
+``ln(Y^2/(r-X))`` to avoid the cancellation).
+
+Discretisation (CONTACT's for steady rolling). ``nx x ny`` equal rectangles tile the box
+``[-a, a] x [-b, b]`` (the box edges are element edges); an element is in contact when its
+centre is inside the ellipse, and carries the Hertz pressure at its centre, scaled so that
+the discrete load is exactly ``N`` (full sliding then gives ``|F| = mu N`` on every grid).
+Traction is uniform per element, displacements are taken at element centres, and the
+derivative is the one-element backward difference along the particles' path: the particle at
+``x_I`` was at ``x_I + dx`` one element earlier, so ``s_I = w_I - (u(x_I + dx) - u(x_I))/dx``
+(the displacement one element upstream of the leading edge comes from the same closed forms).
+The shifted influence matrix is Toeplitz in the element offsets, ``B(k) = (A(k+1) - A(k))/dx``;
+it is built once per ellipse ratio, nu and grid (``2nx x 2ny`` offsets, three components).
+
+Solver: element-wise Gauss-Seidel in the order of the particles' path (Vollebregt's
+ConvexGS/SteadyGS idea: a steady-rolling element is coupled as strongly to its upstream
+neighbour as to itself, so each row is swept from the leading edge to the trailing edge and
+the dominant coupling is resolved within one sweep). Element ``I`` solves its own 2 x 2
+problem exactly, the others held: ``s_I = r_I + D p_I`` with ``D = -B(0)`` (diagonal,
+positive); adhesion ``p_I = -r_I/D`` if ``|p_I| <= g_I``, else slip ``p_I = -g_I e`` with
+``e = (lambda + g_I D)^-1 r_I`` a unit vector, ``lambda = |s_I| > 0`` the unique root of a
+monotone scalar equation (bracketed Newton). The slip vector of all contact elements is kept
+up to date after every element (an ``O(n_contact)`` update with the Toeplitz kernel), so each
+sweep costs ``O(n_contact^2)``. Sweeps stop when the largest traction change is below
+``tol`` (units of ``mu p0``).
+
+Normalised form (as :mod:`lookup.similarity`): lengths in units of ``a``, tractions in units
+of ``mu p0``, slips in units of ``mu p0/G``. The solution depends only on ``a/b``, ``nu`` and
+the groups ``xi G/(mu p0)``, ``eta G/(mu p0)``, ``phi a G/(mu p0)``. :func:`exact_normalised`
+takes FASTSIM's reduced creepages (``ux = xi a/(L1 mu p0)``, ... with FASTSIM's flexibilities
+from Kalker's ``c11, c22, c23`` at ``a/b, nu``) and converts them back exactly:
+``xi G/(mu p0) = 8 ux/(3 c11)``, ``eta G/(mu p0) = 8 uy/(3 c22)``,
+``phi a G/(mu p0) = pi (a/b)^1.5 uphi/(4 c23)``; it returns ``Fx/(mu N)``, ``Fy/(mu N)``,
+``Mz/(mu N sqrt(ab))``, so it plugs in where :func:`fastsim_normalised` does.
+
+Full sliding: reduced creepages may be ``+-inf`` (as FASTSIM): the infinite components are
+replaced by their sign and the finite ones by zero, and every element slides against the
+rigid slip, ``p = -g w/|w|`` (``p = 0`` where ``w = 0``). Finite creepages so large that the
+elastic part of the slip is below ``1e-9`` of the rigid part (``max |w| > SLIDING_RIGID`` in
+units of ``mu p0/G``, e.g. the creep table's ``s = 1`` nodes at ``m = 1e12``) take the same
+closed form with their own ratios.
+
+Accuracy and cost: see :data:`DEFAULT_N` and the refinement study in ``_measure``.
+"""
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tablegen.errors import TablegenError
+from tablegen.mechanics.kalker import creep_coefficients
+
+__all__ = [
+    "DEFAULT_N",
+    "ExactInputError",
+    "ExactResult",
+    "exact",
+    "exact_normalised",
+    "exact_normalised_batch",
+    "influence_kernels",
+]
+
+DEFAULT_N = 40
+"""elements per semi-axis direction (``nx = ny``) of the exact solver's grid"""
+DEFAULT_TOL = 1e-7
+"""Gauss-Seidel stop: largest traction change in a sweep, units of mu p0"""
+DEFAULT_BOX = 1.0
+"""half-size of the grid's box in semi-axes: the grid covers [-box a, box a] x [-box b, box b]"""
+MAX_SWEEPS = 2000
+SLIDING_RIGID = 1e9
+"""rigid slip (units of mu p0/G) beyond which the full-sliding closed form is used"""
+
+ADHESION = 1
+SLIP = 2
+
+
+class ExactInputError(TablegenError, ValueError):
+    """Invalid input to the exact solver (NaN creepage, non-positive size/load, bad grid)."""
+
+
+class ExactResult(NamedTuple):
+    """Result of :func:`exact` with ``fields=True``. Grid arrays are ``(nx, ny)``, index
+    ``[i, j]`` at ``x[i], y[j]`` (x increasing: ``i = nx - 1`` is the leading edge)."""
+
+    Fx: float
+    """longitudinal force of the rail on the wheel (N)"""
+    Fy: float
+    """lateral force (N)"""
+    Mz: float
+    """spin moment about the contact centre (N m)"""
+    x: NDArray[np.float64]
+    """element centres along the rolling direction (m)"""
+    y: NDArray[np.float64]
+    """element centres, lateral (m)"""
+    px: NDArray[np.float64]
+    """tangential traction of the rail on the wheel, x (Pa)"""
+    py: NDArray[np.float64]
+    """tangential traction, y (Pa)"""
+    pn: NDArray[np.float64]
+    """normal pressure used (Pa; discrete Hertz, load exactly N)"""
+    sx: NDArray[np.float64]
+    """slip of the wheel relative to the rail over the rolling speed, x (-)"""
+    sy: NDArray[np.float64]
+    """slip, y (-)"""
+    state: NDArray[np.int8]
+    """0 outside the contact, 1 adhesion, 2 slip"""
+    sweeps: int
+    """Gauss-Seidel sweeps used (0 for the full-sliding closed form)"""
+
+
+# ---------------------------------------------------------------- influence coefficients
+
+
+@numba.njit(cache=True)
+def _mlog(m: float, t: float, s: float, r: float) -> float:
+    """``m * ln(t + r)``, ``r = hypot(t, s)``, without cancellation; 0 when ``m == 0``."""
+    if m == 0.0:
+        return 0.0
+    if t >= 0.0:
+        return m * math.log(t + r)
+    return m * math.log(s * s / (r - t))
+
+
+@numba.njit(cache=True)
+def _primitives(t: float, s: float) -> tuple[float, float, float, float]:
+    """(t ln(s+r), s ln(t+r), r) at one corner, with ``r = hypot(t, s)``."""
+    r = math.hypot(t, s)
+    if r == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    return _mlog(t, s, t, r), _mlog(s, t, s, r), r, 0.0
+
+
+@numba.njit(cache=True)
+def _rect(x: float, y: float, hx: float, hy: float, nu: float) -> tuple[float, float, float]:
+    """Combined (two bodies) displacement at ``(x, y)`` from unit uniform traction on the
+    rectangle ``|x'| <= hx/2, |y'| <= hy/2``, times ``pi G``: ``(Kxx, Kxy, Kyy)``."""
+    kxx = 0.0
+    kxy = 0.0
+    kyy = 0.0
+    for cx in range(2):
+        t = x + hx / 2.0 if cx == 0 else x - hx / 2.0
+        for cy in range(2):
+            s = y + hy / 2.0 if cy == 0 else y - hy / 2.0
+            sign = 1.0 if cx == cy else -1.0
+            tl, sl, r, _ = _primitives(t, s)
+            kxx += sign * ((1.0 - nu) * tl + sl)
+            kyy += sign * (tl + (1.0 - nu) * sl)
+            kxy += sign * (-nu * r)
+    return kxx, kxy, kyy
+
+
+@numba.njit(cache=True)
+def _kernels(nx: int, ny: int, hx: float, hy: float, nu: float) -> NDArray[np.float64]:
+    """Influence kernel over the element length, ``K[c, kx + nx, ky + ny - 1] = A_c(kx, ky)/hx``,
+    ``c = xx, xy, yy``, offsets (target minus source, elements) ``|kx| <= nx``,
+    ``|ky| <= ny - 1``: the combined displacement per unit traction (units: ``mu p0/G`` of
+    displacement over ``hx`` per ``mu p0``; homogeneous of degree 0 in the lengths)."""
+    out = np.empty((3, 2 * nx + 1, 2 * ny - 1))
+    for i in range(2 * nx + 1):
+        kx = i - nx
+        for j in range(2 * ny - 1):
+            ky = j - (ny - 1)
+            kxx, kxy, kyy = _rect(kx * hx, ky * hy, hx, hy, nu)
+            out[0, i, j] = kxx / (math.pi * hx)
+            out[1, i, j] = kxy / (math.pi * hx)
+            out[2, i, j] = kyy / (math.pi * hx)
+    return out
+
+
+def influence_kernels(nx: int, ny: int, a_over_b: float, nu: float,
+                      box: float = DEFAULT_BOX) -> NDArray[np.float64]:
+    """The influence kernel of a ``nx x ny`` grid on the box ``[-box a, box a] x [-box b, box b]``
+    (module docstring): ``K[c, kx + nx, ky + ny - 1]``, ``c = 0, 1, 2`` for xx, xy, yy, ``kx, ky`` the
+    offsets target minus source in elements; the displacement difference per unit uniform
+    traction on one element, divided by the element length ``dx`` (dimensionless: traction in
+    units of ``mu p0``, displacement/dx in units of ``mu p0/G``)."""
+    nx, ny = _grid(nx, ny)
+    box = _box(box)
+    return _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (a_over_b * ny), float(nu))
+
+
+# ---------------------------------------------------------------- solver
+
+
+@numba.njit(cache=True)
+def _local(rx: float, ry: float, dxx: float, dyy: float, g: float):
+    """Element problem ``s = r + D p``, ``D = diag(dxx, dyy) > 0``, ``|p| <= g``, Coulomb.
+    Returns ``(px, py, slipping)``."""
+    px = -rx / dxx
+    py = -ry / dyy
+    if px * px + py * py <= g * g:
+        return px, py, False
+    if g <= 0.0:
+        return 0.0, 0.0, True
+    gx = g * dxx
+    gy = g * dyy
+    # slip: p = -g e, s = r - g D e = lam e, lam = |s| > 0  =>  e = r / (lam + g D), |e| = 1
+    rn = math.hypot(rx, ry)
+    lo = max(0.0, rn - max(gx, gy))
+    hi = max(lo, rn - min(gx, gy))
+    lam = 0.5 * (lo + hi)
+    for _ in range(100):
+        ex = rx / (lam + gx)
+        ey = ry / (lam + gy)
+        f = ex * ex + ey * ey - 1.0
+        if f > 0.0:
+            lo = lam
+        else:
+            hi = lam
+        df = -2.0 * (ex * ex / (lam + gx) + ey * ey / (lam + gy))
+        step = lam - f / df if df < 0.0 else 0.5 * (lo + hi)
+        if not (lo <= step <= hi):
+            step = 0.5 * (lo + hi)
+        done = abs(step - lam) <= 1e-14 * (rn + gx + gy)
+        lam = step
+        if done or hi - lo <= 1e-15 * (rn + gx + gy):
+            break
+    ex = rx / (lam + gx)
+    ey = ry / (lam + gy)
+    en = math.hypot(ex, ey)
+    if en > 0.0:
+        ex /= en
+        ey /= en
+    return -g * ex, -g * ey, True
+
+
+@numba.njit(cache=True)
+def _setup(nx: int, ny: int, r: float, box: float):
+    """Element centres (units of a), each row's contact range ``i0[j] .. i1[j]`` (empty:
+    ``i1 < i0``) and the discrete Hertz bound ``g[i, j]`` (units of mu p0, load exactly N)."""
+    hx = 2.0 * box / nx
+    hy = 2.0 * box / (r * ny)
+    xs = np.empty(nx)
+    ys = np.empty(ny)
+    for i in range(nx):
+        xs[i] = -box + (i + 0.5) * hx
+    for j in range(ny):
+        ys[j] = -box / r + (j + 0.5) * hy
+    g = np.zeros((nx, ny))
+    i0 = np.zeros(ny, dtype=np.int64)
+    i1 = np.full(ny, -1, dtype=np.int64)
+    total = 0.0
+    for j in range(ny):
+        yy = ys[j] * r
+        first = True
+        for i in range(nx):
+            q = 1.0 - xs[i] * xs[i] - yy * yy
+            if q > 0.0:
+                g[i, j] = math.sqrt(q)
+                total += g[i, j]
+                if first:
+                    i0[j] = i
+                    first = False
+                i1[j] = i
+    # discrete load = N: sum g hx hy = (2 pi / 3)(b/a)
+    if total > 0.0:
+        g *= (2.0 * math.pi / 3.0) / r / (total * hx * hy)
+    return xs, ys, hx, hy, i0, i1, g
+
+
+@numba.njit(cache=True)
+def _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny):
+    """Slip at element (i, j): ``s = w + sum_J K(I - J) dp_J`` over the rows' support
+    ``i0 - 1 .. i1`` (``dp`` stored with a +1 offset in x)."""
+    sx = wx
+    sy = wy
+    for jj in range(ny):
+        if i1[jj] < i0[jj]:
+            continue
+        ky = j - jj + ny - 1
+        for ii in range(i0[jj] - 1, i1[jj] + 1):
+            ax = dpx[ii + 1, jj]
+            ay = dpy[ii + 1, jj]
+            if ax == 0.0 and ay == 0.0:
+                continue
+            kx = i - ii + nx
+            kxy = K[1, kx, ky]
+            sx += K[0, kx, ky] * ax + kxy * ay
+            sy += kxy * ax + K[2, kx, ky] * ay
+    return sx, sy
+
+
+@numba.njit(cache=True)
+def _solve(
+    xi: float,
+    eta: float,
+    phi: float,
+    r: float,
+    nx: int,
+    ny: int,
+    box: float,
+    K: NDArray[np.float64],
+    tol: float,
+    max_sweeps: int,
+    sliding: bool,
+):
+    """Tangential problem in normalised form (lengths / a, traction / (mu p0), slip /
+    (mu p0/G)); ``xi, eta, phi`` are ``xi G/(mu p0)``, ``eta G/(mu p0)``, ``phi a G/(mu p0)``.
+    With ``sliding`` they are a direction and every element slides against the rigid slip.
+
+    Unknowns, as in Vollebregt's SteadyGS: the traction increments along the particles'
+    path, ``dp_I = p_I - p_(I + dx)``, on which the slip is ``s = w + K * dp`` (the
+    displacement difference ``u(x) - u(x + dx)`` over ``dx`` is the plain influence kernel
+    acting on ``dp``). A change ``d`` of the traction of element ``I`` moves the whole
+    adhesion run downstream of it with it, i.e. ``dp`` changes by ``+d`` at ``I`` and ``-d``
+    at the first slip or exterior element ``J`` downstream, so element ``I``'s own
+    coefficient is ``D = K(0) - K(I - J)`` (diagonal: ``Kxy`` vanishes on a row); adhesion
+    elements carried beyond their bound are put back onto it.
+
+    Returns the grid fields (px, py, sx, sy, state), the forces ``(Fx, Fy)/(mu N)``,
+    ``Mz/(mu N sqrt(ab))`` and the sweeps used (-1: not converged).
+    """
+    xs, ys, hx, hy, i0, i1, g = _setup(nx, ny, r, box)
+    px = np.zeros((nx + 2, ny))  # index i + 1; rows 0 and nx + 1 stay zero (exterior)
+    py = np.zeros((nx + 2, ny))
+    dpx = np.zeros((nx + 2, ny))
+    dpy = np.zeros((nx + 2, ny))
+    sx = np.zeros((nx, ny))
+    sy = np.zeros((nx, ny))
+    state = np.zeros((nx, ny), dtype=np.int8)
+    for j in range(ny):
+        for i in range(i0[j], i1[j] + 1):
+            state[i, j] = ADHESION
+    wmax = 0.0
+    for j in range(ny):
+        for i in range(i0[j], i1[j] + 1):
+            wmax = max(wmax, math.hypot(xi - phi * ys[j], eta + phi * xs[i]))
+    sweeps = 0
+    if sliding or wmax > SLIDING_RIGID:
+        for j in range(ny):
+            for i in range(i0[j], i1[j] + 1):
+                wx = xi - phi * ys[j]
+                wy = eta + phi * xs[i]
+                w = math.hypot(wx, wy)
+                state[i, j] = SLIP
+                sx[i, j] = wx
+                sy[i, j] = wy
+                if w > 0.0:
+                    px[i + 1, j] = -g[i, j] * wx / w
+                    py[i + 1, j] = -g[i, j] * wy / w
+    else:
+        k0 = nx
+        l0 = ny - 1
+        converged = False
+        for sweep in range(max_sweeps):
+            change = 0.0
+            for j in range(ny):
+                # each row from the trailing edge to the leading edge (as SteadyGS)
+                for i in range(i0[j], i1[j] + 1):
+                    wx = xi - phi * ys[j]
+                    wy = eta + phi * xs[i]
+                    s_x, s_y = _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny)
+                    # first non-adhesion element downstream (slip, or the exterior i0 - 1)
+                    jx = i - 1
+                    while jx >= i0[j] and state[jx, j] == ADHESION:
+                        jx -= 1
+                    dxx = K[0, k0, l0] - K[0, k0 + i - jx, l0]
+                    dyy = K[2, k0, l0] - K[2, k0 + i - jx, l0]
+                    ox = px[i + 1, j]
+                    oy = py[i + 1, j]
+                    qx, qy, slipping = _local(s_x - dxx * ox, s_y - dyy * oy, dxx, dyy, g[i, j])
+                    state[i, j] = SLIP if slipping else ADHESION
+                    sx[i, j] = s_x + dxx * (qx - ox)
+                    sy[i, j] = s_y + dyy * (qy - oy)
+                    ddx = qx - ox
+                    ddy = qy - oy
+                    if ddx == 0.0 and ddy == 0.0:
+                        continue
+                    change = max(change, math.hypot(ddx, ddy))
+                    px[i + 1, j] = qx
+                    py[i + 1, j] = qy
+                    # the adhesion run downstream moves with it, within its bounds
+                    for m in range(i - 1, jx, -1):
+                        tx = px[m + 1, j] + ddx
+                        ty = py[m + 1, j] + ddy
+                        t = math.hypot(tx, ty)
+                        if t > g[m, j]:
+                            tx *= g[m, j] / t
+                            ty *= g[m, j] / t
+                        change = max(change, math.hypot(tx - px[m + 1, j], ty - py[m + 1, j]))
+                        px[m + 1, j] = tx
+                        py[m + 1, j] = ty
+                    for m in range(jx, i + 1):
+                        dpx[m + 1, j] = px[m + 1, j] - px[m + 2, j]
+                        dpy[m + 1, j] = py[m + 1, j] - py[m + 2, j]
+            sweeps = sweep + 1
+            if change <= tol:
+                converged = True
+                break
+        if not converged:
+            sweeps = -1
+        for j in range(ny):
+            for i in range(i0[j], i1[j] + 1):
+                wx = xi - phi * ys[j]
+                wy = eta + phi * xs[i]
+                sx[i, j], sy[i, j] = _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny)
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    for j in range(ny):
+        for i in range(i0[j], i1[j] + 1):
+            fx += px[i + 1, j]
+            fy += py[i + 1, j]
+            mz += xs[i] * py[i + 1, j] - ys[j] * px[i + 1, j]
+    area = hx * hy / ((2.0 * math.pi / 3.0) / r)
+    return (px[1:nx + 1].copy(), py[1:nx + 1].copy(), sx, sy, state, g, fx * area, fy * area,
+            mz * area * r**1.5, sweeps)
+
+
+@numba.njit(cache=True)
+def _direction(u: float) -> float:
+    return math.copysign(1.0, u) if math.isinf(u) else 0.0
+
+
+@numba.njit(cache=True)
+def _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps):
+    """Forces of one contact in normalised exact-theory groups; infinite groups slide."""
+    if math.isinf(xi) or math.isinf(eta) or math.isinf(phi):
+        res = _solve(_direction(xi), _direction(eta), _direction(phi), r, nx, ny, box, K,
+                     tol, max_sweeps, True)
+    else:
+        res = _solve(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, False)
+    return res[6], res[7], res[8], res[9]
+
+
+@numba.njit(cache=True, parallel=True)
+def _batch(xi, eta, phi, r, nu, nx, ny, box, tol, max_sweeps, out):
+    for p in numba.prange(xi.size):
+        K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r[p] * ny), nu[p])
+        fx, fy, mz, sw = _point(xi[p], eta[p], phi[p], r[p], nx, ny, box, K, tol, max_sweeps)
+        out[p, 0] = fx
+        out[p, 1] = fy
+        out[p, 2] = mz
+        out[p, 3] = sw
+
+
+# ---------------------------------------------------------------- public API
+
+
+def _grid(nx, ny) -> tuple[int, int]:
+    for name, v in (("nx", nx), ("ny", ny)):
+        if not isinstance(v, (int, np.integer)) or v < 2:
+            raise ExactInputError(f"{name} must be an integer >= 2; got {name} = {v!r}")
+    return int(nx), int(ny)
+
+
+def _box(box) -> float:
+    box = float(box)
+    if not (math.isfinite(box) and 1.0 <= box <= 2.0):
+        raise ExactInputError(f"box must be in [1, 2] (semi-axes); got box = {box!r}")
+    return box
+
+
+def _check_nu(nu: NDArray[np.float64]) -> None:
+    bad = ~((nu >= 0.0) & (nu <= 0.5))
+    if np.any(bad):
+        raise ExactInputError(f"nu must be in [0, 0.5]; got nu = {float(nu[bad].ravel()[0])!r}")
+
+
+def _groups(ux, uy, uphi, r, nu):
+    """FASTSIM's reduced creepages -> exact-theory groups (module docstring)."""
+    c = creep_coefficients(r, nu)
+    return (8.0 * ux / (3.0 * c.c11), 8.0 * uy / (3.0 * c.c22),
+            np.pi * r**1.5 * uphi / (4.0 * c.c23))
+
+
+def _not_converged(sweeps: NDArray[np.float64]) -> None:
+    if np.any(sweeps < 0):
+        i = int(np.flatnonzero(sweeps < 0)[0])
+        raise TablegenError(
+            f"exact solver did not converge in the allowed sweeps (flat index {i}); raise "
+            "max_sweeps or tol"
+        )
+
+
+def exact_normalised_batch(
+    ux: ArrayLike,
+    uy: ArrayLike,
+    uphi: ArrayLike,
+    a_over_b: ArrayLike,
+    nu: ArrayLike = 0.28,
+    nx: int = DEFAULT_N,
+    ny: int = DEFAULT_N,
+    box: float = DEFAULT_BOX,
+    tol: float = DEFAULT_TOL,
+    max_sweeps: int = MAX_SWEEPS,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Exact theory for many contacts, in parallel (numba ``prange`` over contacts).
+
+    ``ux, uy, uphi``: FASTSIM's reduced creepages (-, :func:`lookup.similarity.
+    hertz_reduced_creepages`; may be ``+-inf``: full sliding), ``a_over_b`` (-, > 0), ``nu``
+    Poisson's ratio (-, in [0, 0.5]); arrays broadcast. Returns
+    ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))`` of the broadcast shape.
+    """
+    nx, ny = _grid(nx, ny)
+    arrs = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (ux, uy, uphi, a_over_b, nu)))
+    shape = arrs[0].shape
+    ux, uy, uphi, r, nu = (np.ascontiguousarray(v).ravel() for v in arrs)
+    for name, v in (("ux", ux), ("uy", uy), ("uphi", uphi)):
+        if np.any(np.isnan(v)):
+            raise ExactInputError(f"{name} is NaN (flat index {int(np.flatnonzero(np.isnan(v))[0])})")
+    bad = ~(np.isfinite(r) & (r > 0.0))
+    if np.any(bad):
+        raise ExactInputError(f"a_over_b must be finite and > 0; got {float(r[bad][0])!r}")
+    _check_nu(nu)
+    with np.errstate(invalid="ignore"):
+        xi, eta, phi = _groups(ux, uy, uphi, r, nu)
+    out = np.empty((ux.size, 4))
+    _batch(xi, eta, phi, r, nu, nx, ny, _box(box), float(tol), int(max_sweeps), out)
+    _not_converged(out[:, 3])
+    return tuple(out[:, c].reshape(shape) for c in range(3))
+
+
+def exact_normalised(
+    ux: float,
+    uy: float,
+    uphi: float,
+    a_over_b: float,
+    nu: float = 0.28,
+    nx: int = DEFAULT_N,
+    ny: int = DEFAULT_N,
+    box: float = DEFAULT_BOX,
+    tol: float = DEFAULT_TOL,
+    max_sweeps: int = MAX_SWEEPS,
+) -> tuple[float, float, float]:
+    """Exact theory for one contact: ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))``.
+
+    Same inputs as :func:`tablegen.mechanics.fastsim.fastsim_normalised` (reduced creepages,
+    may be ``+-inf``; ``a_over_b``) plus Poisson's ratio ``nu`` (the exact theory depends on it
+    beyond the c_ij) and the grid ``nx x ny`` on the box ``[-a, a] x [-b, b]``.
+    """
+    fx, fy, mz = exact_normalised_batch(ux, uy, uphi, a_over_b, nu, nx, ny, box, tol,
+                                        max_sweeps)
+    return float(fx), float(fy), float(mz)
+
+
+def exact(
+    a: float,
+    b: float,
+    xi: float,
+    eta: float,
+    phi: float,
+    N: float,
+    mu: float,
+    G: float,
+    nu: float = 0.28,
+    nx: int = DEFAULT_N,
+    ny: int = DEFAULT_N,
+    box: float = DEFAULT_BOX,
+    tol: float = DEFAULT_TOL,
+    max_sweeps: int = MAX_SWEEPS,
+    fields: bool = False,
+):
+    """Creep forces of the exact theory, ``(Fx, Fy, Mz)`` (N, N, N m) of the rail on the wheel.
+
+    ``a, b``: Hertz semi-axes (m, a along the rolling direction); ``xi, eta`` (-), ``phi``
+    (1/m) creepages (``+-inf``: full sliding in that direction); ``N`` load (N), ``mu`` (-),
+    ``G`` combined shear modulus (Pa), ``nu`` Poisson's ratio (-). With ``fields`` returns an
+    :class:`ExactResult` (forces, tractions, slip, adhesion/slip state on the grid).
+    """
+    nx, ny = _grid(nx, ny)
+    box = _box(box)
+    vals = dict(a=a, b=b, N=N, mu=mu, G=G)
+    for name, v in vals.items():
+        if not (math.isfinite(v) and v > 0.0):
+            raise ExactInputError(f"{name} must be finite and > 0; got {name} = {v!r}")
+    for name, v in (("xi", xi), ("eta", eta), ("phi", phi)):
+        if math.isnan(v):
+            raise ExactInputError(f"{name} is NaN")
+    _check_nu(np.asarray(nu, dtype=np.float64))
+    p0 = 3.0 * N / (2.0 * math.pi * a * b)
+    k = G / (mu * p0)
+    r = a / b
+    gx, gy, gp = xi * k, eta * k, phi * a * k
+    K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r * ny), float(nu))
+    sliding = math.isinf(gx) or math.isinf(gy) or math.isinf(gp)
+    if sliding:
+        gx, gy, gp = _direction(gx), _direction(gy), _direction(gp)
+    px, py, sx, sy, st, g, fx, fy, mz, sweeps = _solve(
+        gx, gy, gp, r, nx, ny, box, K, float(tol), int(max_sweeps), sliding)
+    if sweeps < 0:
+        raise TablegenError("exact solver did not converge in the allowed sweeps")
+    mun = mu * N
+    Fx, Fy, Mz = fx * mun, fy * mun, mz * mun * math.sqrt(a * b)
+    if not fields:
+        return Fx, Fy, Mz
+    xs = (-1.0 + (np.arange(nx) + 0.5) * 2.0 / nx) * box * a
+    ys = (-1.0 + (np.arange(ny) + 0.5) * 2.0 / ny) * box * b
+    inside = st > 0
+    slip_unit = mu * p0 / G
+    return ExactResult(Fx, Fy, Mz, xs, ys, px * mu * p0, py * mu * p0, g * p0,
+                       np.where(inside, sx * slip_unit, 0.0), np.where(inside, sy * slip_unit, 0.0),
+                       st, max(int(sweeps), 0))
