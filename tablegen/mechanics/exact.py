@@ -75,6 +75,7 @@ closed form with their own ratios.
 Accuracy and cost: see :data:`DEFAULT_N` and the refinement study in ``_measure``.
 """
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -97,10 +98,8 @@ __all__ = [
 
 DEFAULT_N = 40
 """elements per semi-axis direction (``nx = ny``) of the exact solver's grid"""
-DEFAULT_TOL = 1e-7
-"""Gauss-Seidel stop: largest traction change in a sweep, units of mu p0"""
-DEFAULT_BOX = 1.0
-"""half-size of the grid's box in semi-axes: the grid covers [-box a, box a] x [-box b, box b]"""
+DEFAULT_TOL = 1e-5
+"""Gauss-Seidel stop: largest traction change in a sweep relative to the largest traction"""
 MAX_SWEEPS = 2000
 SLIDING_RIGID = 1e9
 """rigid slip (units of mu p0/G) beyond which the full-sliding closed form is used"""
@@ -203,14 +202,15 @@ def _kernels(nx: int, ny: int, hx: float, hy: float, nu: float) -> NDArray[np.fl
 
 
 def influence_kernels(nx: int, ny: int, a_over_b: float, nu: float,
-                      box: float = DEFAULT_BOX) -> NDArray[np.float64]:
-    """The influence kernel of a ``nx x ny`` grid on the box ``[-box a, box a] x [-box b, box b]``
-    (module docstring): ``K[c, kx + nx, ky + ny - 1]``, ``c = 0, 1, 2`` for xx, xy, yy, ``kx, ky`` the
-    offsets target minus source in elements; the displacement difference per unit uniform
-    traction on one element, divided by the element length ``dx`` (dimensionless: traction in
-    units of ``mu p0``, displacement/dx in units of ``mu p0/G``)."""
+                      box: float | None = None) -> NDArray[np.float64]:
+    """The influence kernel of a ``nx x ny`` grid on the box ``[-box a, box a] x
+    [-box b, box b]`` (module docstring; ``box=None``: :func:`matched_box`):
+    ``K[c, kx + nx, ky + ny - 1]``, ``c = 0, 1, 2`` for xx, xy, yy, ``kx, ky`` the offsets
+    target minus source in elements; the displacement difference per unit uniform traction on
+    one element, divided by the element length ``dx`` (dimensionless: traction in units of
+    ``mu p0``, displacement/dx in units of ``mu p0/G``)."""
     nx, ny = _grid(nx, ny)
-    box = _box(box)
+    box = _box(box, nx, ny)
     return _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (a_over_b * ny), float(nu))
 
 
@@ -419,7 +419,11 @@ def _solve(
                         dpx[m + 1, j] = px[m + 1, j] - px[m + 2, j]
                         dpy[m + 1, j] = py[m + 1, j] - py[m + 2, j]
             sweeps = sweep + 1
-            if change <= tol:
+            pmax = 0.0
+            for j in range(ny):
+                for i in range(i0[j], i1[j] + 1):
+                    pmax = max(pmax, math.hypot(px[i + 1, j], py[i + 1, j]))
+            if change <= tol * pmax:
                 converged = True
                 break
         if not converged:
@@ -479,7 +483,36 @@ def _grid(nx, ny) -> tuple[int, int]:
     return int(nx), int(ny)
 
 
-def _box(box) -> float:
+@functools.cache
+def matched_box(nx: int, ny: int) -> float:
+    """The smallest box half-size ``>= 1`` (in semi-axes) at which the ``nx x ny`` grid's
+    contact elements (centre inside the ellipse) cover exactly the ellipse's area ``pi a b``.
+
+    In the unit-disc coordinates the element centres are ``box * (xi_i, eta_j)``, so element
+    ``(i, j)`` is inside for ``box < beta_ij = 1/hypot(xi_i, eta_j)``; with ``k`` elements
+    inside, the discrete area is ``k (2 box)^2 / (nx ny)`` (units of ``ab``), which equals
+    ``pi`` at ``box = sqrt(pi nx ny / (4 k))``, taken where that value falls in the range of
+    ``box`` with exactly ``k`` elements inside. Independent of ``a/b``.
+    """
+    nx, ny = _grid(nx, ny)
+    xi = -1.0 + (np.arange(nx) + 0.5) * 2.0 / nx
+    eta = -1.0 + (np.arange(ny) + 0.5) * 2.0 / ny
+    beta = np.sort(1.0 / np.hypot(xi[:, None], eta[None, :]).ravel())[::-1]
+    best = None
+    for k in range(beta.size, 0, -1):  # most elements first: the smallest box
+        box = math.sqrt(math.pi * nx * ny / (4.0 * k))
+        lower = beta[k] if k < beta.size else 0.0
+        if box >= 1.0 and lower <= box < beta[k - 1]:
+            best = box
+            break
+    if best is None:  # pragma: no cover - a sawtooth always crosses for nx, ny >= 2
+        raise ExactInputError(f"no area-matched box for a {nx} x {ny} grid")
+    return float(best)
+
+
+def _box(box, nx: int, ny: int) -> float:
+    if box is None:
+        return matched_box(nx, ny)
     box = float(box)
     if not (math.isfinite(box) and 1.0 <= box <= 2.0):
         raise ExactInputError(f"box must be in [1, 2] (semi-axes); got box = {box!r}")
@@ -516,7 +549,7 @@ def exact_normalised_batch(
     nu: ArrayLike = 0.28,
     nx: int = DEFAULT_N,
     ny: int = DEFAULT_N,
-    box: float = DEFAULT_BOX,
+    box: float | None = None,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = MAX_SWEEPS,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -534,7 +567,8 @@ def exact_normalised_batch(
     ux, uy, uphi, r, nu = (np.ascontiguousarray(v).ravel() for v in arrs)
     for name, v in (("ux", ux), ("uy", uy), ("uphi", uphi)):
         if np.any(np.isnan(v)):
-            raise ExactInputError(f"{name} is NaN (flat index {int(np.flatnonzero(np.isnan(v))[0])})")
+            i = int(np.flatnonzero(np.isnan(v))[0])
+            raise ExactInputError(f"{name} is NaN (flat index {i})")
     bad = ~(np.isfinite(r) & (r > 0.0))
     if np.any(bad):
         raise ExactInputError(f"a_over_b must be finite and > 0; got {float(r[bad][0])!r}")
@@ -542,7 +576,7 @@ def exact_normalised_batch(
     with np.errstate(invalid="ignore"):
         xi, eta, phi = _groups(ux, uy, uphi, r, nu)
     out = np.empty((ux.size, 4))
-    _batch(xi, eta, phi, r, nu, nx, ny, _box(box), float(tol), int(max_sweeps), out)
+    _batch(xi, eta, phi, r, nu, nx, ny, _box(box, nx, ny), float(tol), int(max_sweeps), out)
     _not_converged(out[:, 3])
     return tuple(out[:, c].reshape(shape) for c in range(3))
 
@@ -555,7 +589,7 @@ def exact_normalised(
     nu: float = 0.28,
     nx: int = DEFAULT_N,
     ny: int = DEFAULT_N,
-    box: float = DEFAULT_BOX,
+    box: float | None = None,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = MAX_SWEEPS,
 ) -> tuple[float, float, float]:
@@ -582,7 +616,7 @@ def exact(
     nu: float = 0.28,
     nx: int = DEFAULT_N,
     ny: int = DEFAULT_N,
-    box: float = DEFAULT_BOX,
+    box: float | None = None,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = MAX_SWEEPS,
     fields: bool = False,
@@ -595,7 +629,7 @@ def exact(
     :class:`ExactResult` (forces, tractions, slip, adhesion/slip state on the grid).
     """
     nx, ny = _grid(nx, ny)
-    box = _box(box)
+    box = _box(box, nx, ny)
     vals = dict(a=a, b=b, N=N, mu=mu, G=G)
     for name, v in vals.items():
         if not (math.isfinite(v) and v > 0.0):
