@@ -185,19 +185,19 @@ def _rect(x: float, y: float, hx: float, hy: float, nu: float) -> tuple[float, f
 
 @numba.njit(cache=True)
 def _kernels(nx: int, ny: int, hx: float, hy: float, nu: float) -> NDArray[np.float64]:
-    """Influence kernel over the element length, ``K[c, kx + nx, ky + ny - 1] = A_c(kx, ky)/hx``,
+    """Influence kernel over the element length, ``K[ky + ny - 1, kx + nx, c] = A_c(kx, ky)/hx``,
     ``c = xx, xy, yy``, offsets (target minus source, elements) ``|kx| <= nx``,
     ``|ky| <= ny - 1``: the combined displacement per unit traction (units: ``mu p0/G`` of
     displacement over ``hx`` per ``mu p0``; homogeneous of degree 0 in the lengths)."""
-    out = np.empty((3, 2 * nx + 1, 2 * ny - 1))
-    for i in range(2 * nx + 1):
-        kx = i - nx
-        for j in range(2 * ny - 1):
-            ky = j - (ny - 1)
+    out = np.empty((2 * ny - 1, 2 * nx + 1, 3))
+    for j in range(2 * ny - 1):
+        ky = j - (ny - 1)
+        for i in range(2 * nx + 1):
+            kx = i - nx
             kxx, kxy, kyy = _rect(kx * hx, ky * hy, hx, hy, nu)
-            out[0, i, j] = kxx / (math.pi * hx)
-            out[1, i, j] = kxy / (math.pi * hx)
-            out[2, i, j] = kyy / (math.pi * hx)
+            out[j, i, 0] = kxx / (math.pi * hx)
+            out[j, i, 1] = kxy / (math.pi * hx)
+            out[j, i, 2] = kyy / (math.pi * hx)
     return out
 
 
@@ -205,7 +205,7 @@ def influence_kernels(nx: int, ny: int, a_over_b: float, nu: float,
                       box: float | None = None) -> NDArray[np.float64]:
     """The influence kernel of a ``nx x ny`` grid on the box ``[-box a, box a] x
     [-box b, box b]`` (module docstring; ``box=None``: :func:`matched_box`):
-    ``K[c, kx + nx, ky + ny - 1]``, ``c = 0, 1, 2`` for xx, xy, yy, ``kx, ky`` the offsets
+    ``K[ky + ny - 1, kx + nx, c]``, ``c = 0, 1, 2`` for xx, xy, yy, ``kx, ky`` the offsets
     target minus source in elements; the displacement difference per unit uniform traction on
     one element, divided by the element length ``dx`` (dimensionless: traction in units of
     ``mu p0``, displacement/dx in units of ``mu p0/G``)."""
@@ -293,25 +293,29 @@ def _setup(nx: int, ny: int, r: float, box: float):
     return xs, ys, hx, hy, i0, i1, g
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=True)
 def _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny):
     """Slip at element (i, j): ``s = w + sum_J K(I - J) dp_J`` over the rows' support
-    ``i0 - 1 .. i1`` (``dp`` stored with a +1 offset in x)."""
+    ``i0 - 1 .. i1`` (``dp[j, i + 1]``: rows contiguous, a +1 offset in x)."""
     sx = wx
     sy = wy
     for jj in range(ny):
         if i1[jj] < i0[jj]:
             continue
-        ky = j - jj + ny - 1
-        for ii in range(i0[jj] - 1, i1[jj] + 1):
-            ax = dpx[ii + 1, jj]
-            ay = dpy[ii + 1, jj]
-            if ax == 0.0 and ay == 0.0:
-                continue
-            kx = i - ii + nx
-            kxy = K[1, kx, ky]
-            sx += K[0, kx, ky] * ax + kxy * ay
-            sy += kxy * ax + K[2, kx, ky] * ay
+        # contiguous slices: kernel offsets i - ii + nx for ii = i0 - 1 .. i1, stored reversed
+        Kr = K[j - jj + ny - 1]
+        lo = i0[jj] - 1
+        cnt = i1[jj] - lo + 1
+        kb = i - lo + nx
+        dxr = dpx[jj, lo + 1:lo + 1 + cnt]
+        dyr = dpy[jj, lo + 1:lo + 1 + cnt]
+        for t in range(cnt):
+            ax = dxr[t]
+            ay = dyr[t]
+            kx = kb - t
+            kxy = Kr[kx, 1]
+            sx += Kr[kx, 0] * ax + kxy * ay
+            sy += kxy * ax + Kr[kx, 2] * ay
     return sx, sy
 
 
@@ -346,10 +350,10 @@ def _solve(
     ``Mz/(mu N sqrt(ab))`` and the sweeps used (-1: not converged).
     """
     xs, ys, hx, hy, i0, i1, g = _setup(nx, ny, r, box)
-    px = np.zeros((nx + 2, ny))  # index i + 1; rows 0 and nx + 1 stay zero (exterior)
-    py = np.zeros((nx + 2, ny))
-    dpx = np.zeros((nx + 2, ny))
-    dpy = np.zeros((nx + 2, ny))
+    px = np.zeros((ny, nx + 2))  # [j, i + 1]; columns 0 and nx + 1 stay zero (exterior)
+    py = np.zeros((ny, nx + 2))
+    dpx = np.zeros((ny, nx + 2))
+    dpy = np.zeros((ny, nx + 2))
     sx = np.zeros((nx, ny))
     sy = np.zeros((nx, ny))
     state = np.zeros((nx, ny), dtype=np.int8)
@@ -371,8 +375,8 @@ def _solve(
                 sx[i, j] = wx
                 sy[i, j] = wy
                 if w > 0.0:
-                    px[i + 1, j] = -g[i, j] * wx / w
-                    py[i + 1, j] = -g[i, j] * wy / w
+                    px[j, i + 1] = -g[i, j] * wx / w
+                    py[j, i + 1] = -g[i, j] * wy / w
     else:
         k0 = nx
         l0 = ny - 1
@@ -389,10 +393,10 @@ def _solve(
                     jx = i - 1
                     while jx >= i0[j] and state[jx, j] == ADHESION:
                         jx -= 1
-                    dxx = K[0, k0, l0] - K[0, k0 + i - jx, l0]
-                    dyy = K[2, k0, l0] - K[2, k0 + i - jx, l0]
-                    ox = px[i + 1, j]
-                    oy = py[i + 1, j]
+                    dxx = K[l0, k0, 0] - K[l0, k0 + i - jx, 0]
+                    dyy = K[l0, k0, 2] - K[l0, k0 + i - jx, 2]
+                    ox = px[j, i + 1]
+                    oy = py[j, i + 1]
                     qx, qy, slipping = _local(s_x - dxx * ox, s_y - dyy * oy, dxx, dyy, g[i, j])
                     state[i, j] = SLIP if slipping else ADHESION
                     sx[i, j] = s_x + dxx * (qx - ox)
@@ -402,27 +406,27 @@ def _solve(
                     if ddx == 0.0 and ddy == 0.0:
                         continue
                     change = max(change, math.hypot(ddx, ddy))
-                    px[i + 1, j] = qx
-                    py[i + 1, j] = qy
+                    px[j, i + 1] = qx
+                    py[j, i + 1] = qy
                     # the adhesion run downstream moves with it, within its bounds
                     for m in range(i - 1, jx, -1):
-                        tx = px[m + 1, j] + ddx
-                        ty = py[m + 1, j] + ddy
+                        tx = px[j, m + 1] + ddx
+                        ty = py[j, m + 1] + ddy
                         t = math.hypot(tx, ty)
                         if t > g[m, j]:
                             tx *= g[m, j] / t
                             ty *= g[m, j] / t
-                        change = max(change, math.hypot(tx - px[m + 1, j], ty - py[m + 1, j]))
-                        px[m + 1, j] = tx
-                        py[m + 1, j] = ty
+                        change = max(change, math.hypot(tx - px[j, m + 1], ty - py[j, m + 1]))
+                        px[j, m + 1] = tx
+                        py[j, m + 1] = ty
                     for m in range(jx, i + 1):
-                        dpx[m + 1, j] = px[m + 1, j] - px[m + 2, j]
-                        dpy[m + 1, j] = py[m + 1, j] - py[m + 2, j]
+                        dpx[j, m + 1] = px[j, m + 1] - px[j, m + 2]
+                        dpy[j, m + 1] = py[j, m + 1] - py[j, m + 2]
             sweeps = sweep + 1
             pmax = 0.0
             for j in range(ny):
                 for i in range(i0[j], i1[j] + 1):
-                    pmax = max(pmax, math.hypot(px[i + 1, j], py[i + 1, j]))
+                    pmax = max(pmax, math.hypot(px[j, i + 1], py[j, i + 1]))
             if change <= tol * pmax:
                 converged = True
                 break
@@ -438,11 +442,12 @@ def _solve(
     mz = 0.0
     for j in range(ny):
         for i in range(i0[j], i1[j] + 1):
-            fx += px[i + 1, j]
-            fy += py[i + 1, j]
-            mz += xs[i] * py[i + 1, j] - ys[j] * px[i + 1, j]
+            fx += px[j, i + 1]
+            fy += py[j, i + 1]
+            mz += xs[i] * py[j, i + 1] - ys[j] * px[j, i + 1]
     area = hx * hy / ((2.0 * math.pi / 3.0) / r)
-    return (px[1:nx + 1].copy(), py[1:nx + 1].copy(), sx, sy, state, g, fx * area, fy * area,
+    return (px[:, 1:nx + 1].T.copy(), py[:, 1:nx + 1].T.copy(), sx, sy, state, g, fx * area,
+            fy * area,
             mz * area * r**1.5, sweeps)
 
 
