@@ -77,6 +77,7 @@ Accuracy and cost: see :data:`DEFAULT_N` and the refinement study in ``_measure`
 
 import functools
 import math
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import numba
@@ -456,26 +457,50 @@ def _direction(u: float) -> float:
     return math.copysign(1.0, u) if math.isinf(u) else 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps):
-    """Forces of one contact in normalised exact-theory groups; infinite groups slide."""
-    if math.isinf(xi) or math.isinf(eta) or math.isinf(phi):
-        res = _solve(_direction(xi), _direction(eta), _direction(phi), r, nx, ny, box, K,
-                     tol, max_sweeps, True)
-    else:
-        res = _solve(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, False)
-    return res[6], res[7], res[8], res[9]
+    """:func:`_solve` for one contact; infinite groups slide (their signs, the finite ones 0)."""
+    sliding = math.isinf(xi) or math.isinf(eta) or math.isinf(phi)
+    if sliding:
+        xi, eta, phi = _direction(xi), _direction(eta), _direction(phi)
+    return _solve(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, sliding)
 
 
-@numba.njit(cache=True, parallel=True)
-def _batch(xi, eta, phi, r, nu, nx, ny, box, tol, max_sweeps, out):
-    for p in numba.prange(xi.size):
-        K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r[p] * ny), nu[p])
-        fx, fy, mz, sw = _point(xi[p], eta[p], phi[p], r[p], nx, ny, box, K, tol, max_sweeps)
-        out[p, 0] = fx
-        out[p, 1] = fy
-        out[p, 2] = mz
-        out[p, 3] = sw
+@numba.njit(cache=True, nogil=True)
+def _forces(xi, eta, phi, r, nu, nx, ny, box, nx2, ny2, box2, extrapolate, tol, max_sweeps):
+    """One contact on the ``nx x ny`` grid and, with ``extrapolate``, on ``nx2 x ny2`` too:
+    ``2 F(nx) - F(nx2)`` (first-order Richardson for the halved grid). Returns
+    ``(fx, fy, mz, sweeps)``; releases the GIL (the batch runs it on threads)."""
+    K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r * ny), nu)
+    res = _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps)
+    fx, fy, mz, sw = res[6], res[7], res[8], res[9]
+    if extrapolate:
+        K2 = _kernels(nx2, ny2, 2.0 * box2 / nx2, 2.0 * box2 / (r * ny2), nu)
+        res2 = _point(xi, eta, phi, r, nx2, ny2, box2, K2, tol, max_sweeps)
+        fx2, fy2, mz2, sw2 = res2[6], res2[7], res2[8], res2[9]
+        fx = 2.0 * fx - fx2
+        fy = 2.0 * fy - fy2
+        mz = 2.0 * mz - mz2
+        if sw2 < 0:
+            sw = sw2
+    return fx, fy, mz, sw
+
+
+def _batch(xi, eta, phi, r, nu, args, out, threads: int) -> None:
+    """:func:`_forces` for every contact, on ``threads`` threads (the kernel releases the
+    GIL; a process pool would pay the compilation again in every worker)."""
+
+    def run(idx: range) -> None:
+        for p in idx:
+            out[p] = _forces(xi[p], eta[p], phi[p], r[p], nu[p], *args)
+
+    n = xi.size
+    threads = max(1, min(threads, n))
+    if threads == 1:
+        run(range(n))
+        return
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(run, [range(k, n, threads) for k in range(threads)]))
 
 
 # ---------------------------------------------------------------- public API
@@ -524,17 +549,43 @@ def _box(box, nx: int, ny: int) -> float:
     return box
 
 
+def _coarse(nx: int, ny: int, box, extrapolate: bool):
+    """The halved grid of the extrapolation and the boxes of both grids."""
+    box1 = _box(box, nx, ny)
+    if not extrapolate:
+        return (nx, ny), box1, box1
+    if nx % 2 or ny % 2 or nx < 4 or ny < 4:
+        raise ExactInputError(
+            f"extrapolation halves the grid: nx, ny must be even and >= 4; got {nx} x {ny}")
+    n2 = (nx // 2, ny // 2)
+    return n2, box1, _box(box, *n2)
+
+
 def _check_nu(nu: NDArray[np.float64]) -> None:
     bad = ~((nu >= 0.0) & (nu <= 0.5))
     if np.any(bad):
         raise ExactInputError(f"nu must be in [0, 0.5]; got nu = {float(nu[bad].ravel()[0])!r}")
 
 
+_SLIDING_GROUP = 1e30
+"""finite stand-in for an infinite group: far beyond SLIDING_RIGID (closed-form sliding)"""
+
+
 def _groups(ux, uy, uphi, r, nu):
-    """FASTSIM's reduced creepages -> exact-theory groups (module docstring)."""
+    """FASTSIM's reduced creepages -> exact-theory groups (module docstring). Where a reduced
+    creepage is infinite, the groups of that contact are its limit along equal rates of the
+    reduced creepages: ``sign(u_i) k_i`` times a huge scale for the infinite ones, 0 for the
+    finite ones (``k_i`` the conversion factors)."""
     c = creep_coefficients(r, nu)
-    return (8.0 * ux / (3.0 * c.c11), 8.0 * uy / (3.0 * c.c22),
-            np.pi * r**1.5 * uphi / (4.0 * c.c23))
+    k = (8.0 / (3.0 * c.c11), 8.0 / (3.0 * c.c22), np.pi * r**1.5 / (4.0 * c.c23))
+    u = (ux, uy, uphi)
+    sliding = np.isinf(ux) | np.isinf(uy) | np.isinf(uphi)
+    out = []
+    for ui, ki in zip(u, k, strict=True):
+        with np.errstate(invalid="ignore"):
+            lim = np.where(np.isinf(ui), np.sign(ui) * ki * _SLIDING_GROUP, 0.0)
+        out.append(np.where(sliding, lim, ki * np.where(sliding, 0.0, ui)))
+    return tuple(out)
 
 
 def _not_converged(sweeps: NDArray[np.float64]) -> None:
@@ -555,15 +606,18 @@ def exact_normalised_batch(
     nx: int = DEFAULT_N,
     ny: int = DEFAULT_N,
     box: float | None = None,
+    extrapolate: bool = True,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = MAX_SWEEPS,
+    threads: int | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Exact theory for many contacts, in parallel (numba ``prange`` over contacts).
 
     ``ux, uy, uphi``: FASTSIM's reduced creepages (-, :func:`lookup.similarity.
     hertz_reduced_creepages`; may be ``+-inf``: full sliding), ``a_over_b`` (-, > 0), ``nu``
     Poisson's ratio (-, in [0, 0.5]); arrays broadcast. Returns
-    ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))`` of the broadcast shape.
+    ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))`` of the broadcast shape. ``threads``:
+    number of threads (default: numba's thread count).
     """
     nx, ny = _grid(nx, ny)
     arrs = np.broadcast_arrays(
@@ -578,10 +632,12 @@ def exact_normalised_batch(
     if np.any(bad):
         raise ExactInputError(f"a_over_b must be finite and > 0; got {float(r[bad][0])!r}")
     _check_nu(nu)
-    with np.errstate(invalid="ignore"):
-        xi, eta, phi = _groups(ux, uy, uphi, r, nu)
+    xi, eta, phi = _groups(ux, uy, uphi, r, nu)
     out = np.empty((ux.size, 4))
-    _batch(xi, eta, phi, r, nu, nx, ny, _box(box, nx, ny), float(tol), int(max_sweeps), out)
+    (nx2, ny2), box1, box2 = _coarse(nx, ny, box, extrapolate)
+    args = (nx, ny, box1, nx2, ny2, box2, bool(extrapolate), float(tol), int(max_sweeps))
+    _batch(xi, eta, phi, r, nu, args, out, numba.get_num_threads() if threads is None
+           else int(threads))
     _not_converged(out[:, 3])
     return tuple(out[:, c].reshape(shape) for c in range(3))
 
@@ -595,6 +651,7 @@ def exact_normalised(
     nx: int = DEFAULT_N,
     ny: int = DEFAULT_N,
     box: float | None = None,
+    extrapolate: bool = True,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = MAX_SWEEPS,
 ) -> tuple[float, float, float]:
@@ -604,8 +661,8 @@ def exact_normalised(
     may be ``+-inf``; ``a_over_b``) plus Poisson's ratio ``nu`` (the exact theory depends on it
     beyond the c_ij) and the grid ``nx x ny`` on the box ``[-a, a] x [-b, b]``.
     """
-    fx, fy, mz = exact_normalised_batch(ux, uy, uphi, a_over_b, nu, nx, ny, box, tol,
-                                        max_sweeps)
+    fx, fy, mz = exact_normalised_batch(ux, uy, uphi, a_over_b, nu, nx, ny, box, extrapolate,
+                                        tol, max_sweeps, threads=1)
     return float(fx), float(fy), float(mz)
 
 
@@ -622,6 +679,7 @@ def exact(
     nx: int = DEFAULT_N,
     ny: int = DEFAULT_N,
     box: float | None = None,
+    extrapolate: bool = True,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = MAX_SWEEPS,
     fields: bool = False,
@@ -634,6 +692,8 @@ def exact(
     :class:`ExactResult` (forces, tractions, slip, adhesion/slip state on the grid).
     """
     nx, ny = _grid(nx, ny)
+    box_arg = box
+    _coarse(nx, ny, box, extrapolate)  # validates the grids
     box = _box(box, nx, ny)
     vals = dict(a=a, b=b, N=N, mu=mu, G=G)
     for name, v in vals.items():
@@ -648,13 +708,17 @@ def exact(
     r = a / b
     gx, gy, gp = xi * k, eta * k, phi * a * k
     K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r * ny), float(nu))
-    sliding = math.isinf(gx) or math.isinf(gy) or math.isinf(gp)
-    if sliding:
-        gx, gy, gp = _direction(gx), _direction(gy), _direction(gp)
-    px, py, sx, sy, st, g, fx, fy, mz, sweeps = _solve(
-        gx, gy, gp, r, nx, ny, box, K, float(tol), int(max_sweeps), sliding)
+    px, py, sx, sy, st, g, fx, fy, mz, sweeps = _point(
+        gx, gy, gp, r, nx, ny, box, K, float(tol), int(max_sweeps))
     if sweeps < 0:
         raise TablegenError("exact solver did not converge in the allowed sweeps")
+    if extrapolate:
+        (nx2, ny2), _, box2 = _coarse(nx, ny, None if box_arg is None else box, True)
+        K2 = _kernels(nx2, ny2, 2.0 * box2 / nx2, 2.0 * box2 / (r * ny2), float(nu))
+        res2 = _point(gx, gy, gp, r, nx2, ny2, box2, K2, float(tol), int(max_sweeps))
+        if res2[-1] < 0:
+            raise TablegenError("exact solver did not converge in the allowed sweeps")
+        fx, fy, mz = 2.0 * fx - res2[6], 2.0 * fy - res2[7], 2.0 * mz - res2[8]
     mun = mu * N
     Fx, Fy, Mz = fx * mun, fy * mun, mz * mun * math.sqrt(a * b)
     if not fields:
