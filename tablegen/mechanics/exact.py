@@ -34,27 +34,39 @@ times ``1/(pi G)`` (``Kxy = Kyx``; ``ln(X+r)`` for ``X < 0`` is evaluated as
 ``ln(Y^2/(r-X))`` to avoid the cancellation).
 
 Discretisation (CONTACT's for steady rolling). ``nx x ny`` equal rectangles tile the box
-``[-a, a] x [-b, b]`` (the box edges are element edges); an element is in contact when its
-centre is inside the ellipse, and carries the Hertz pressure at its centre, scaled so that
-the discrete load is exactly ``N`` (full sliding then gives ``|F| = mu N`` on every grid).
+``[-box a, box a] x [-box b, box b]``; an element is in contact when its centre is inside the
+ellipse, and carries the Hertz pressure at its centre, scaled so that the discrete load is
+exactly ``N`` (full sliding then gives ``|F| = mu N`` on every grid). The default box,
+:func:`matched_box` (1.0005 ... 1.03), makes the discrete contact area exactly ``pi a b``:
+with the box edges at ``+-a`` the staircase area errs by up to +-3 % on coarse grids, erratically
+in ``n``, and the forces follow it (measured: the force sequences in ``n`` become monotone).
 Traction is uniform per element, displacements are taken at element centres, and the
 derivative is the one-element backward difference along the particles' path: the particle at
-``x_I`` was at ``x_I + dx`` one element earlier, so ``s_I = w_I - (u(x_I + dx) - u(x_I))/dx``
-(the displacement one element upstream of the leading edge comes from the same closed forms).
-The shifted influence matrix is Toeplitz in the element offsets, ``B(k) = (A(k+1) - A(k))/dx``;
-it is built once per ellipse ratio, nu and grid (``2nx x 2ny`` offsets, three components).
+``x_I`` was at ``x_I + dx`` one element earlier, so ``s_I = w_I + (u(x_I) - u(x_I + dx))/dx``.
+Since the influence matrix ``A`` is Toeplitz in the element offsets,
+``u(x_I) - u(x_I + dx) = sum_J A(I - J) dp_J`` with the traction increments along the path
+``dp_J = p_J - p_(J + dx)`` (non-zero on the contact elements and on the first exterior element
+behind each row's trailing edge), so ``s = w + K * dp`` with ``K = A/dx``, built once per
+contact (ellipse ratio, nu and grid: ``(2nx + 1) x (2ny - 1)`` offsets, three components).
 
-Solver: element-wise Gauss-Seidel in the order of the particles' path (Vollebregt's
-ConvexGS/SteadyGS idea: a steady-rolling element is coupled as strongly to its upstream
-neighbour as to itself, so each row is swept from the leading edge to the trailing edge and
-the dominant coupling is resolved within one sweep). Element ``I`` solves its own 2 x 2
-problem exactly, the others held: ``s_I = r_I + D p_I`` with ``D = -B(0)`` (diagonal,
-positive); adhesion ``p_I = -r_I/D`` if ``|p_I| <= g_I``, else slip ``p_I = -g_I e`` with
-``e = (lambda + g_I D)^-1 r_I`` a unit vector, ``lambda = |s_I| > 0`` the unique root of a
-monotone scalar equation (bracketed Newton). The slip vector of all contact elements is kept
-up to date after every element (an ``O(n_contact)`` update with the Toeplitz kernel), so each
-sweep costs ``O(n_contact^2)``. Sweeps stop when the largest traction change is below
-``tol`` (units of ``mu p0``).
+Solver: a Gauss-Seidel sweep over the elements in the unknowns ``dp``, Vollebregt's SteadyGS
+(CONTACT's user guide and ``m_solvpt``; algorithm only): rows in turn, each from its trailing
+to its leading edge. A change ``d`` of the traction of element ``I`` carries the adhesion run
+downstream of it along (their increments are kept), so ``dp`` changes by ``+d`` at ``I`` and
+``-d`` at the first slip or exterior element ``J`` downstream; element ``I``'s own coefficient
+is then ``D = K(0) - K(I - J)`` (diagonal: ``Kxy`` vanishes along a row). Element ``I`` solves
+its 2 x 2 problem exactly, ``s_I = r_I + D p_I``: adhesion ``p_I = -r_I/D`` if
+``|p_I| <= g_I``, else slip ``p_I = -g_I e`` with ``e = (lambda + g_I D)^-1 r_I`` a unit vector,
+``lambda = |s_I| > 0`` the unique root of a monotone scalar equation (bracketed Newton);
+adhesion elements carried beyond their bound are put back onto it. The plain element-wise
+Gauss-Seidel in ``p`` (with ``B = (A(k+1) - A(k))/dx``) diverges: the upstream neighbour's
+coefficient equals the element's own. Each element's slip is summed afresh over all ``dp``
+(``O(n_contact)``, no drift), a sweep costs ``O(n_contact^2)``; sweeps stop when the largest
+traction change is below ``tol`` times the largest traction (20-70 sweeps).
+
+Grid extrapolation (default ``extrapolate=True``): the forces of the ``nx x ny`` grid and of
+the halved grid give ``F = 2 F(n) - F(n/2)`` (first-order Richardson; observed orders 1 to 1.4
+in partial slip); the traction fields are those of the ``nx x ny`` grid.
 
 Normalised form (as :mod:`lookup.similarity`): lengths in units of ``a``, tractions in units
 of ``mu p0``, slips in units of ``mu p0/G``. The solution depends only on ``a/b``, ``nu`` and
@@ -730,3 +742,167 @@ def exact(
     return ExactResult(Fx, Fy, Mz, xs, ys, px * mu * p0, py * mu * p0, g * p0,
                        np.where(inside, sx * slip_unit, 0.0), np.where(inside, sy * slip_unit, 0.0),
                        st, max(int(sweeps), 0))
+
+
+# ---------------------------------------------------------------- measurements
+
+
+_CONTACT_CSV = "/work/shared/reference-data/contact_creep/circular_contact_creep_curves.csv"
+
+
+def _contact_sweeps(path: str) -> dict[str, list[dict[str, float]]]:
+    """CONTACT's exact-theory rows of the circular-case file, grouped by sweep."""
+    import csv
+
+    with open(path) as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    rows = [{k: float(v) for k, v in r.items() if k != "theory"}
+            for r in rows if r["theory"] == "exact"]
+    sweeps: dict[str, list[dict[str, float]]] = {
+        "eta=1e-3 + phi": [], "eta": [], "phi": [], "xi": [], "linear (1e-5)": []}
+    for r in rows:
+        if max(abs(r["xi"]), abs(r["eta"]), abs(r["phi"]) * r["a"]) < 1e-4:
+            sweeps["linear (1e-5)"].append(r)
+        elif r["xi"] == 0.0 and r["eta"] == 1e-3:
+            sweeps["eta=1e-3 + phi"].append(r)
+        elif r["xi"] == 0.0 and r["phi"] == 0.0:
+            sweeps["eta"].append(r)
+        elif r["xi"] == 0.0 and r["eta"] == 0.0:
+            sweeps["phi"].append(r)
+        else:
+            sweeps["xi"].append(r)
+    return sweeps
+
+
+def _measure_contact(n: int, extrapolate: bool, path: str = _CONTACT_CSV) -> None:
+    """Per sweep of CONTACT's file: max |dFx|, |dFy| (% of mu N) and max |dMz| (% of the
+    sweep's largest |Mz|; absolute where the sweep has no moment)."""
+    import time
+
+    E, nu, N, mu = 2.1e11, 0.28, 80e3, 0.3
+    G = E / (2.0 * (1.0 + nu))
+    mun = mu * N
+    label = f"n={n}" + (f" extrapolated with n={n // 2}" if extrapolate else " plain")
+    t_total, count = 0.0, 0
+    worst = [0.0, 0.0, 0.0]
+    for name, rows in _contact_sweeps(path).items():
+        dfx, dfy, dmz = [], [], []
+        mzmax = max(abs(r["Mz"]) for r in rows)
+        for r in rows:
+            t0 = time.perf_counter()
+            Fx, Fy, Mz = exact(r["a"], r["b"], r["xi"], r["eta"], r["phi"], N, mu, G, nu,
+                               nx=n, ny=n, extrapolate=extrapolate)
+            t_total += time.perf_counter() - t0
+            count += 1
+            dfx.append(abs(Fx - r["Fx"]) / mun * 100.0)
+            dfy.append(abs(Fy - r["Fy"]) / mun * 100.0)
+            dmz.append(abs(Mz - r["Mz"]))
+        if name.startswith("linear"):
+            mz_txt = "Mz: " + ", ".join(f"{(m / abs(r['Mz']) * 100.0 if r['Mz'] else 0.0):.2f} %"
+                                        for m, r in zip(dmz, rows, strict=True)) + " (per row)"
+        elif mzmax > 0.0:
+            mz_txt = f"max|dMz| = {max(dmz) / mzmax * 100.0:5.2f} % of max|Mz|"
+            worst[2] = max(worst[2], max(dmz) / mzmax * 100.0)
+        else:
+            mz_txt = f"max|Mz| = {max(dmz):.1e} N m (CONTACT: 0)"
+        worst[0] = max(worst[0], max(dfx))
+        worst[1] = max(worst[1], max(dfy))
+        print(f"  {label:28s} {name:15s} ({len(rows):2d} rows): max|dFx| = {max(dfx):5.3f} %, "
+              f"max|dFy| = {max(dfy):5.3f} % of mu N, {mz_txt}", flush=True)
+    print(f"  {label:28s} worst: dFx {worst[0]:.3f} %, dFy {worst[1]:.3f} % of mu N, "
+          f"dMz {worst[2]:.2f} % of the sweep's max|Mz|; {t_total / count:.3f} s per contact "
+          "(one thread)", flush=True)
+
+
+def _part4_sweeps(r: float) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Issue 19 part 4: physical sweeps (N = 80 kN, mu = 0.3, nu = 0.28, E = 210 GPa) on an
+    ellipse of ratio r with the circle's area (ab = 6.2338 mm squared), from small creepage to
+    full sliding (the last point of each sweep is infinite)."""
+    lin = np.linspace(0.0, 5e-3, 11)[1:]
+    spin = np.linspace(0.0, 2.0, 11)[1:]
+    z = np.zeros(11)
+    inf = np.inf
+    return {
+        "pure xi": (np.append(lin, inf), z, z),
+        "pure eta": (z, np.append(lin, inf), z),
+        "pure phi": (z, z, np.append(spin, inf)),
+        "eta=1e-3 + phi": (z, np.full(11, 1e-3), np.append(spin, inf)),
+        "eta + phi (1/m per 2.5e-3)": (z, np.append(lin, inf), np.append(lin / 2.5e-3, inf)),
+    }
+
+
+def _measure_fastsim(n: int = DEFAULT_N) -> None:
+    """Issue 19 part 4: the project's FASTSIM (defaults, parabolic and elliptic bound)
+    against the exact theory, over the sweeps of :func:`_part4_sweeps` at a/b = 0.5, 1, 2."""
+    from lookup.similarity import hertz_reduced_creepages
+    from tablegen.mechanics.fastsim import fastsim_normalised_batch
+
+    E, nu, N, mu = 2.1e11, 0.28, 80e3, 0.3
+    G = E / (2.0 * (1.0 + nu))
+    a0 = 6.233817e-3
+    print("max deviation of FASTSIM from the exact theory (exact: n = "
+          f"{n} extrapolated): Fx, Fy in % of mu N; Mz in % of the sweep's max |Mz|")
+    print(f"  {'a/b':>4s} {'sweep':27s} {'parabolic dFx dFy dMz':>24s} "
+          f"{'elliptic dFx dFy dMz':>24s}")
+    summary = {"parabolic": [], "elliptic": []}
+    for r in (0.5, 1.0, 2.0):
+        a, b = a0 * math.sqrt(r), a0 / math.sqrt(r)
+        c = creep_coefficients(r, nu)
+        for name, (xi, eta, phi) in _part4_sweeps(r).items():
+            u = np.array([hertz_reduced_creepages(a, b, N, mu, G, float(c.c11), float(c.c22),
+                                                  float(c.c23), x, e, p)
+                          for x, e, p in zip(xi, eta, phi, strict=True)])
+            fe = np.array(exact_normalised_batch(u[:, 0], u[:, 1], u[:, 2], r, nu, nx=n, ny=n,
+                                                 threads=1))
+            mzmax = np.max(np.abs(fe[2]))
+            cells = []
+            for bound in ("parabolic", "elliptic"):
+                ff = np.array(fastsim_normalised_batch(u[:, 0], u[:, 1], u[:, 2], r,
+                                                       bound=bound))
+                d = np.abs(ff - fe)
+                dev = (np.max(d[0]) * 100, np.max(d[1]) * 100,
+                       np.max(d[2]) / mzmax * 100 if mzmax > 1e-9 else float("nan"))
+                summary[bound].append(dev)
+                cells.append(" ".join(f"{v:7.2f}" for v in dev))
+            print(f"  {r:4.1f} {name:27s} {cells[0]:>24s} {cells[1]:>24s}", flush=True)
+    for bound, devs in summary.items():
+        d = np.array(devs)
+        print(f"  {bound:9s}: worst dFx {np.nanmax(d[:, 0]):.2f} %, dFy {np.nanmax(d[:, 1]):.2f} "
+              f"% of mu N, dMz {np.nanmax(d[:, 2]):.1f} % of max|Mz|; mean over sweeps of "
+              f"max(dFx, dFy) {np.mean(np.max(d[:, :2], axis=1)):.2f} %")
+
+
+def _measure_refinement() -> None:
+    """Grid refinement: plain grids and the extrapolated pairs, a/b = 1, reduced creepages."""
+    import time
+
+    cases = [(0.8, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.4, 0.6), (0.0, 0.0, 3.0)]
+    print("plain grid n: (fx or fy, mz) per case " + str(cases))
+    plain = {}
+    for n in (16, 20, 24, 32, 40, 48, 64, 96):
+        t0 = time.perf_counter()
+        plain[n] = [exact_normalised(*u, 1.0, 0.28, nx=n, ny=n, extrapolate=False)
+                    for u in cases]
+        dt = (time.perf_counter() - t0) / len(cases)
+        print(f"  {n:3d}: " + "  ".join(f"({f[0] if u[0] else f[1]:.5f}, {f[2]:.5f})"
+                                        for f, u in zip(plain[n], cases, strict=True))
+              + f"   {dt:.2f} s/contact", flush=True)
+    for n in (32, 40, 48, 64, 96):
+        ext = [2.0 * np.array(f) - np.array(g)
+               for f, g in zip(plain[n], plain[n // 2], strict=True)]
+        print(f"  R({n},{n // 2}): " + "  ".join(f"({f[0] if u[0] else f[1]:.5f}, {f[2]:.5f})"
+                                                 for f, u in zip(ext, cases, strict=True)))
+
+
+if __name__ == "__main__":
+    import sys
+
+    what = sys.argv[1] if len(sys.argv) > 1 else "contact"
+    if what == "contact":
+        n = int(sys.argv[2]) if len(sys.argv) > 2 else DEFAULT_N
+        ext = (sys.argv[3] != "plain") if len(sys.argv) > 3 else True
+        _measure_contact(n, ext)
+    elif what == "fastsim":
+        _measure_fastsim()
+    elif what == "refine":
+        _measure_refinement()
