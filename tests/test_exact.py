@@ -23,6 +23,7 @@ from tablegen.mechanics.exact import (
     exact_normalised_batch,
     matched_box,
 )
+from tablegen.mechanics.fastsim import fastsim_normalised
 from tablegen.mechanics.kalker import creep_coefficients
 
 CONTACT_CSV = Path("/work/shared/reference-data/contact_creep/circular_contact_creep_curves.csv")
@@ -169,6 +170,18 @@ def test_pure_spin_full_sliding_has_no_net_force_on_a_circle() -> None:
     assert mz == pytest.approx(-3.0 * math.pi / 16.0, rel=0.03)
 
 
+@pytest.mark.parametrize("r", [0.4, 2.5])
+def test_full_sliding_spin_moment_matches_fastsim_quadrature(r: float) -> None:
+    """Sliding under pure spin, traction = Hertz bound against w = phi (-y, x): the same
+    integral as FASTSIM's sliding limit with the elliptic bound (an independent quadrature and
+    normalisation of Mz/(mu N sqrt(ab)))."""
+    got = exact_normalised(0.0, 0.0, math.inf, r, NU, nx=40, ny=40, extrapolate=False)
+    want = fastsim_normalised(0.0, 0.0, math.inf, r, bound="elliptic")
+    assert got[2] < 0.0
+    assert got[2] == pytest.approx(want[2], rel=0.01)
+    assert got[1] == pytest.approx(want[1], abs=0.01)
+
+
 # ------------------------------------------------------------------ symmetries
 
 
@@ -220,6 +233,18 @@ def test_fields_satisfy_coulomb_and_carter_pattern() -> None:
     dA = (res.x[1] - res.x[0]) * (res.y[1] - res.y[0])
     assert res.Fx == pytest.approx(res.px.sum() * dA, rel=1e-12)
     assert res.pn.sum() * dA == pytest.approx(N_LOAD, rel=1e-12)
+
+
+@pytest.mark.parametrize("r", [0.5, 2.0])
+def test_forces_and_moment_are_the_traction_integrals(r: float) -> None:
+    a, b = A_CIRC * math.sqrt(r), A_CIRC / math.sqrt(r)
+    res = exact(a, b, 3e-4, 8e-4, 0.9, N_LOAD, MU, G_MOD, NU, nx=20, ny=20, extrapolate=False,
+                fields=True)
+    dA = (res.x[1] - res.x[0]) * (res.y[1] - res.y[0])
+    X, Y = np.meshgrid(res.x, res.y, indexing="ij")
+    assert res.Fx == pytest.approx(res.px.sum() * dA, rel=1e-10)
+    assert res.Fy == pytest.approx(res.py.sum() * dA, rel=1e-10)
+    assert res.Mz == pytest.approx(((X * res.py - Y * res.px).sum()) * dA, rel=1e-10)
 
 
 # ------------------------------------------------------------------ normalised API

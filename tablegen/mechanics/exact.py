@@ -77,12 +77,17 @@ from Kalker's ``c11, c22, c23`` at ``a/b, nu``) and converts them back exactly:
 ``phi a G/(mu p0) = pi (a/b)^1.5 uphi/(4 c23)``; it returns ``Fx/(mu N)``, ``Fy/(mu N)``,
 ``Mz/(mu N sqrt(ab))``, so it plugs in where :func:`fastsim_normalised` does.
 
-Full sliding: reduced creepages may be ``+-inf`` (as FASTSIM): the infinite components are
-replaced by their sign and the finite ones by zero, and every element slides against the
-rigid slip, ``p = -g w/|w|`` (``p = 0`` where ``w = 0``). Finite creepages so large that the
-elastic part of the slip is below ``1e-9`` of the rigid part (``max |w| > SLIDING_RIGID`` in
-units of ``mu p0/G``, e.g. the creep table's ``s = 1`` nodes at ``m = 1e12``) take the same
-closed form with their own ratios.
+Full sliding: reduced creepages may be ``+-inf`` (as FASTSIM's): the limit along
+``u_i = c s_i/(1 - |s_i|)``, ``s_i -> +-1`` at equal rates for the infinite components, the
+finite ones dropped. In the exact-theory groups that is the rigid-slip direction
+``(sign(ux) 8/(3 c11), sign(uy) 8/(3 c22), sign(uphi) pi (a/b)^1.5/(4 c23))`` (infinite
+components only), and every element slides against the rigid slip, ``p = -g w/|w|``
+(``p = 0`` where ``w = 0``); a single infinite component gives ``|F| = mu N`` opposite to
+it, as FASTSIM. Finite creepages so large that the elastic part of the slip is negligible
+(``max |w| > SLIDING_RIGID`` in units of ``mu p0/G``, e.g. the creep table's ``s = 1`` nodes at
+``m = 1e12``) take the same closed form with their own ratios, continuous with the infinite
+limit. :func:`exact` takes infinite creepages too, the equal rates then being those of the
+groups ``xi G/(mu p0)``, ``eta G/(mu p0)``, ``phi a G/(mu p0)``.
 
 Accuracy and cost: see :data:`DEFAULT_N` and the refinement study in ``_measure``.
 """
@@ -461,7 +466,7 @@ def _solve(
     area = hx * hy / ((2.0 * math.pi / 3.0) / r)
     return (px[:, 1:nx + 1].T.copy(), py[:, 1:nx + 1].T.copy(), sx, sy, state, g, fx * area,
             fy * area,
-            mz * area * r**1.5, sweeps)
+            mz * area * math.sqrt(r), sweeps)
 
 
 @numba.njit(cache=True)
@@ -861,7 +866,7 @@ def _measure_fastsim(n: int = DEFAULT_N) -> None:
                                                        bound=bound))
                 d = np.abs(ff - fe)
                 dev = (np.max(d[0]) * 100, np.max(d[1]) * 100,
-                       np.max(d[2]) / mzmax * 100 if mzmax > 1e-9 else float("nan"))
+                       np.max(d[2]) / mzmax * 100 if mzmax > 1e-4 else float("nan"))
                 summary[bound].append(dev)
                 cells.append(" ".join(f"{v:7.2f}" for v in dev))
             print(f"  {r:4.1f} {name:27s} {cells[0]:>24s} {cells[1]:>24s}", flush=True)
