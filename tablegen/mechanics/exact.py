@@ -788,6 +788,7 @@ def _measure_contact(n: int, extrapolate: bool, path: str = _CONTACT_CSV) -> Non
     G = E / (2.0 * (1.0 + nu))
     mun = mu * N
     label = f"n={n}" + (f" extrapolated with n={n // 2}" if extrapolate else " plain")
+    exact(6e-3, 6e-3, 1e-3, 0.0, 0.0, N, mu, G, nu, nx=8, ny=8)  # compile before timing
     t_total, count = 0.0, 0
     worst = [0.0, 0.0, 0.0]
     for name, rows in _contact_sweeps(path).items():
