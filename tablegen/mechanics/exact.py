@@ -89,7 +89,22 @@ it, as FASTSIM. Finite creepages so large that the elastic part of the slip is n
 limit. :func:`exact` takes infinite creepages too, the equal rates then being those of the
 groups ``xi G/(mu p0)``, ``eta G/(mu p0)``, ``phi a G/(mu p0)``.
 
-Accuracy and cost: see :data:`DEFAULT_N` and the refinement study in ``_measure``.
+Accuracy and cost (measured with ``python -m tablegen.mechanics.exact contact|refine|fastsim``,
+2-core machine shared with other jobs, one thread):
+
+- Linear limit (reduced creepage 1e-6) against Kalker's table: at the default grid (40 x 40
+  extrapolated with 20 x 20) c11, c22, c23 agree within 0.2 % (a/b = 0.5 ... 2), 0.5 %
+  (0.1 ... 5) and 1.2 % (c22 at a/b = 10); plain 40 x 40 is 0.3-2 % off (c23 low, c11 and
+  c22 high).
+- Grid refinement, a/b = 1, partial slip (``refine``): plain grids converge at order ~1-1.4
+  (16 ... 96 elements), the plain 96 x 96 still 0.3-0.4 % of mu N from the extrapolated pairs;
+  the extrapolated pairs R(40,20), R(48,24), R(64,32), R(96,48) agree within 0.3 % of mu N.
+- CONTACT's circular case (60 x 60 SteadyGS, whose own grid error its header puts at up to
+  0.6 %), all 44 exact rows: default grid max |dFx|, |dFy| 0.75 % of mu N, Mz within 2.7 % of
+  the sweep's largest |Mz|; 64 x 64 extrapolated 0.90 % and 3.3 %; plain 40 x 40 0.84 %, 1.7 %.
+- Time per contact at the default grid: ~0.1-0.3 s (20-70 sweeps on ~1260 + ~310 elements;
+  full sliding: microseconds), i.e. 3-10 contacts/s per core. ``exact_normalised_batch`` runs
+  contacts on threads (the kernel releases the GIL).
 """
 
 import functools
@@ -115,7 +130,8 @@ __all__ = [
 ]
 
 DEFAULT_N = 40
-"""elements per semi-axis direction (``nx = ny``) of the exact solver's grid"""
+"""elements across each axis of the box (``nx = ny``) of the exact solver's default grid; with
+the default extrapolation the 20 x 20 grid is solved too (module docstring: accuracy)"""
 DEFAULT_TOL = 1e-5
 """Gauss-Seidel stop: largest traction change in a sweep relative to the largest traction"""
 MAX_SWEEPS = 2000
