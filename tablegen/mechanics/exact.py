@@ -93,9 +93,9 @@ Accuracy and cost (measured with ``python -m tablegen.mechanics.exact contact|re
 2-core machine shared with other jobs, one thread):
 
 - Linear limit (reduced creepage 1e-6) against Kalker's table: at the default grid (40 x 40
-  extrapolated with 20 x 20) c11, c22, c23 agree within 0.2 % (a/b = 0.5 ... 2), 0.5 %
-  (0.1 ... 5) and 1.2 % (c22 at a/b = 10); plain 40 x 40 is 0.3-2 % off (c23 low, c11 and
-  c22 high).
+  extrapolated with 20 x 20) c11, c22, c23 agree within 0.4 % (a/b = 0.5 ... 2), 0.6 %
+  (0.1 ... 5) and 1.2 % (c22 at a/b = 10); plain 40 x 40 is 0.5-1.7 % off (a/b = 0.5 ... 2;
+  c23 low, c11 and c22 high).
 - Grid refinement, a/b = 1, partial slip (``refine``): plain grids converge at order ~1-1.4
   (16 ... 96 elements), the plain 96 x 96 still 0.3-0.4 % of mu N from the extrapolated pairs;
   the extrapolated pairs R(40,20), R(48,24), R(64,32), R(96,48) agree within 0.3 % of mu N.
