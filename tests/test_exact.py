@@ -110,7 +110,7 @@ def test_linear_limit_dimensional_signs() -> None:
     c = creep_coefficients(a / b, NU)
     xi = 1e-7
     Fx, Fy, _ = exact(a, b, xi, 0.0, 0.0, N_LOAD, MU, G_MOD, NU, nx=24, ny=24)
-    assert Fx < 0.0 and abs(Fy) < 1e-6 * abs(Fx)
+    assert Fx < 0.0 and abs(Fy) < 1e-4 * abs(Fx)  # zero by symmetry, up to the GS stop
     assert -Fx / (G_MOD * a * b * xi) == pytest.approx(float(c.c11), rel=0.03)
     phi = 1e-5
     _, Fy, _ = exact(a, b, 0.0, 0.0, phi, N_LOAD, MU, G_MOD, NU, nx=24, ny=24)

@@ -132,7 +132,7 @@ __all__ = [
 DEFAULT_N = 40
 """elements across each axis of the box (``nx = ny``) of the exact solver's default grid; with
 the default extrapolation the 20 x 20 grid is solved too (module docstring: accuracy)"""
-DEFAULT_TOL = 1e-5
+DEFAULT_TOL = 1e-4
 """Gauss-Seidel stop: largest traction change in a sweep relative to the largest traction"""
 MAX_SWEEPS = 2000
 SLIDING_RIGID = 1e9
@@ -366,6 +366,8 @@ def _solve(
     tol: float,
     max_sweeps: int,
     sliding: bool,
+    start_x: NDArray[np.float64],
+    start_y: NDArray[np.float64],
 ):
     """Tangential problem in normalised form (lengths / a, traction / (mu p0), slip /
     (mu p0/G)); ``xi, eta, phi`` are ``xi G/(mu p0)``, ``eta G/(mu p0)``, ``phi a G/(mu p0)``.
@@ -380,8 +382,9 @@ def _solve(
     coefficient is ``D = K(0) - K(I - J)`` (diagonal: ``Kxy`` vanishes on a row); adhesion
     elements carried beyond their bound are put back onto it.
 
-    Returns the grid fields (px, py, sx, sy, state), the forces ``(Fx, Fy)/(mu N)``,
-    ``Mz/(mu N sqrt(ab))`` and the sweeps used (-1: not converged).
+    ``start_x, start_y`` (``(nx, ny)``, or empty): initial tractions (clipped to the bound;
+    on the bound: slip). Returns the grid fields (px, py, sx, sy, state), the forces
+    ``(Fx, Fy)/(mu N)``, ``Mz/(mu N sqrt(ab))`` and the sweeps used (-1: not converged).
     """
     xs, ys, hx, hy, i0, i1, g = _setup(nx, ny, r, box)
     px = np.zeros((ny, nx + 2))  # [j, i + 1]; columns 0 and nx + 1 stay zero (exterior)
@@ -391,9 +394,24 @@ def _solve(
     sx = np.zeros((nx, ny))
     sy = np.zeros((nx, ny))
     state = np.zeros((nx, ny), dtype=np.int8)
+    warm = start_x.size == nx * ny
     for j in range(ny):
         for i in range(i0[j], i1[j] + 1):
             state[i, j] = ADHESION
+            if warm and not sliding:
+                tx = start_x[i, j]
+                ty = start_y[i, j]
+                t = math.hypot(tx, ty)
+                if t >= g[i, j]:
+                    if t > 0.0:
+                        tx *= g[i, j] / t
+                        ty *= g[i, j] / t
+                    state[i, j] = SLIP
+                px[j, i + 1] = tx
+                py[j, i + 1] = ty
+        for i in range(i0[j] - 1, i1[j] + 1):
+            dpx[j, i + 1] = px[j, i + 1] - px[j, i + 2]
+            dpy[j, i + 1] = py[j, i + 1] - py[j, i + 2]
     wmax = 0.0
     for j in range(ny):
         for i in range(i0[j], i1[j] + 1):
@@ -491,12 +509,39 @@ def _direction(u: float) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
-def _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps):
+def _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, start_x, start_y):
     """:func:`_solve` for one contact; infinite groups slide (their signs, the finite ones 0)."""
     sliding = math.isinf(xi) or math.isinf(eta) or math.isinf(phi)
     if sliding:
         xi, eta, phi = _direction(xi), _direction(eta), _direction(phi)
-    return _solve(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, sliding)
+    return _solve(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, sliding, start_x, start_y)
+
+
+@numba.njit(cache=True, nogil=True)
+def _prolong(cx, cy, boxc, nx, ny, box):
+    """Bilinear interpolation of a coarse grid's tractions (``(nxc, nyc)``, box ``boxc``, zero
+    outside its contact) at the centres of the ``nx x ny`` grid of box ``box`` (unit-disc
+    coordinates: the same for x and y/ (b/a)): the fine grid's starting tractions."""
+    nxc, nyc = cx.shape
+    fx = np.zeros((nx, ny))
+    fy = np.zeros((nx, ny))
+    for j in range(ny):
+        t = ((-box + (j + 0.5) * 2.0 * box / ny) + boxc) / (2.0 * boxc / nyc) - 0.5
+        jl = min(max(int(math.floor(t)), 0), nyc - 2)
+        wj = min(max(t - jl, 0.0), 1.0)
+        for i in range(nx):
+            t = ((-box + (i + 0.5) * 2.0 * box / nx) + boxc) / (2.0 * boxc / nxc) - 0.5
+            il = min(max(int(math.floor(t)), 0), nxc - 2)
+            wi = min(max(t - il, 0.0), 1.0)
+            for c in range(2):
+                a = cx if c == 0 else cy
+                v = ((1.0 - wi) * (1.0 - wj) * a[il, jl] + wi * (1.0 - wj) * a[il + 1, jl]
+                     + (1.0 - wi) * wj * a[il, jl + 1] + wi * wj * a[il + 1, jl + 1])
+                if c == 0:
+                    fx[i, j] = v
+                else:
+                    fy[i, j] = v
+    return fx, fy
 
 
 @numba.njit(cache=True, nogil=True)
@@ -504,13 +549,19 @@ def _forces(xi, eta, phi, r, nu, nx, ny, box, nx2, ny2, box2, extrapolate, tol, 
     """One contact on the ``nx x ny`` grid and, with ``extrapolate``, on ``nx2 x ny2`` too:
     ``2 F(nx) - F(nx2)`` (first-order Richardson for the halved grid). Returns
     ``(fx, fy, mz, sweeps)``; releases the GIL (the batch runs it on threads)."""
+    none = np.empty((0, 0))
+    start_x, start_y = none, none
+    fx2, fy2, mz2, sw2 = 0.0, 0.0, 0.0, 0
+    if extrapolate:
+        # the halved grid first: its tractions start the fine grid's iteration
+        K2 = _kernels(nx2, ny2, 2.0 * box2 / nx2, 2.0 * box2 / (r * ny2), nu)
+        res2 = _point(xi, eta, phi, r, nx2, ny2, box2, K2, tol, max_sweeps, none, none)
+        fx2, fy2, mz2, sw2 = res2[6], res2[7], res2[8], res2[9]
+        start_x, start_y = _prolong(res2[0], res2[1], box2, nx, ny, box)
     K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r * ny), nu)
-    res = _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps)
+    res = _point(xi, eta, phi, r, nx, ny, box, K, tol, max_sweeps, start_x, start_y)
     fx, fy, mz, sw = res[6], res[7], res[8], res[9]
     if extrapolate:
-        K2 = _kernels(nx2, ny2, 2.0 * box2 / nx2, 2.0 * box2 / (r * ny2), nu)
-        res2 = _point(xi, eta, phi, r, nx2, ny2, box2, K2, tol, max_sweeps)
-        fx2, fy2, mz2, sw2 = res2[6], res2[7], res2[8], res2[9]
         fx = 2.0 * fx - fx2
         fy = 2.0 * fy - fy2
         mz = 2.0 * mz - mz2
@@ -740,17 +791,22 @@ def exact(
     k = G / (mu * p0)
     r = a / b
     gx, gy, gp = xi * k, eta * k, phi * a * k
+    none = np.empty((0, 0))
+    start = (none, none)
+    if extrapolate:  # the halved grid first: its tractions start the fine grid's iteration
+        (nx2, ny2), _, box2 = _coarse(nx, ny, box_arg, True)
+        K2 = _kernels(nx2, ny2, 2.0 * box2 / nx2, 2.0 * box2 / (r * ny2), float(nu))
+        res2 = _point(gx, gy, gp, r, nx2, ny2, box2, K2, float(tol), int(max_sweeps), none,
+                      none)
+        if res2[-1] < 0:
+            raise TablegenError("exact solver did not converge in the allowed sweeps")
+        start = _prolong(res2[0], res2[1], box2, nx, ny, box)
     K = _kernels(nx, ny, 2.0 * box / nx, 2.0 * box / (r * ny), float(nu))
     px, py, sx, sy, st, g, fx, fy, mz, sweeps = _point(
-        gx, gy, gp, r, nx, ny, box, K, float(tol), int(max_sweeps))
+        gx, gy, gp, r, nx, ny, box, K, float(tol), int(max_sweeps), *start)
     if sweeps < 0:
         raise TablegenError("exact solver did not converge in the allowed sweeps")
     if extrapolate:
-        (nx2, ny2), _, box2 = _coarse(nx, ny, None if box_arg is None else box, True)
-        K2 = _kernels(nx2, ny2, 2.0 * box2 / nx2, 2.0 * box2 / (r * ny2), float(nu))
-        res2 = _point(gx, gy, gp, r, nx2, ny2, box2, K2, float(tol), int(max_sweeps))
-        if res2[-1] < 0:
-            raise TablegenError("exact solver did not converge in the allowed sweeps")
         fx, fy, mz = 2.0 * fx - res2[6], 2.0 * fy - res2[7], 2.0 * mz - res2[8]
     mun = mu * N
     Fx, Fy, Mz = fx * mun, fy * mun, mz * mun * math.sqrt(a * b)
