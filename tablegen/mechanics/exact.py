@@ -102,9 +102,13 @@ Accuracy and cost (measured with ``python -m tablegen.mechanics.exact contact|re
 - CONTACT's circular case (60 x 60 SteadyGS, whose own grid error its header puts at up to
   0.6 %), all 44 exact rows: default grid max |dFx|, |dFy| 0.75 % of mu N, Mz within 2.7 % of
   the sweep's largest |Mz|; 64 x 64 extrapolated 0.90 % and 3.3 %; plain 40 x 40 0.84 %, 1.7 %.
-- Time per contact at the default grid: ~0.1-0.3 s (20-70 sweeps on ~1260 + ~310 elements;
-  full sliding: microseconds), i.e. 3-10 contacts/s per core. ``exact_normalised_batch`` runs
-  contacts on threads (the kernel releases the GIL).
+- Time per contact at the default grid: 0.12 s on average over those 44 rows (0.05-0.3 s:
+  20-40 sweeps on ~1260 + ~310 elements; the halved grid's tractions start the fine grid;
+  full sliding: microseconds), i.e. about 8 contacts/s per core; plain 96 x 96: 8 s.
+  ``exact_normalised_batch`` runs contacts on threads (the kernel releases the GIL).
+- FASTSIM against this solver (``fastsim``; issue 19 part 4): the parabolic bound is closer
+  in the forces (worst 4.0 % of mu N in pure creepage, 8.6 % with spin; elliptic 5.7 % and
+  14 %), the elliptic one in the spin moment.
 """
 
 import functools
