@@ -97,7 +97,7 @@ Accuracy and cost (measured with ``python -m tablegen.mechanics.exact contact|re
   (0.1 ... 5) and 1.2 % (c22 at a/b = 10); plain 40 x 40 is 0.5-1.7 % off (a/b = 0.5 ... 2;
   c23 low, c11 and c22 high).
 - Grid refinement, a/b = 1, partial slip (``refine``): plain grids converge at order ~1-1.4
-  (16 ... 96 elements), the plain 96 x 96 still 0.3-0.4 % of mu N from the extrapolated pairs;
+  (16 ... 96 elements), the plain 96 x 96 still up to 0.4 % of mu N from the extrapolated pairs;
   the extrapolated pairs R(40,20), R(48,24), R(64,32), R(96,48) agree within 0.3 % of mu N.
 - CONTACT's circular case (60 x 60 SteadyGS, whose own grid error its header puts at up to
   0.6 %), all 44 exact rows: default grid max |dFx|, |dFy| 0.75 % of mu N, Mz within 2.7 % of
