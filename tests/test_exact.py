@@ -117,6 +117,19 @@ def test_linear_limit_dimensional_signs() -> None:
     assert -Fy / (G_MOD * (a * b) ** 1.5 * phi) == pytest.approx(float(c.c23), rel=0.05)
 
 
+@pytest.mark.parametrize("r", [0.5, 1.0, 2.0])
+def test_linear_spin_moment_is_kalkers(r: float) -> None:
+    """Linear limit of the moment (default grid): Mz = G (ab)^1.5 c23 eta - G (ab)^2 c33 phi.
+    The eta term is the reciprocity of Kalker's matrix (the c23 of Fy under spin), within 1 %;
+    c33 (from the chapter's table) within 5 %: the r^2-weighted moment converges slowest."""
+    a, b = A_CIRC * math.sqrt(r), A_CIRC / math.sqrt(r)
+    c = creep_coefficients(r, NU)
+    _, _, mz_eta = exact(a, b, 0.0, 1e-7, 0.0, N_LOAD, MU, G_MOD, NU)
+    _, _, mz_phi = exact(a, b, 0.0, 0.0, 1e-5, N_LOAD, MU, G_MOD, NU)
+    assert mz_eta / (G_MOD * (a * b) ** 1.5 * 1e-7) == pytest.approx(float(c.c23), rel=0.01)
+    assert -mz_phi / (G_MOD * (a * b) ** 2 * 1e-5) == pytest.approx(float(c.c33), rel=0.05)
+
+
 # ------------------------------------------------------------------ grid refinement
 
 
