@@ -95,13 +95,20 @@ Accuracy and cost (measured with ``python -m tablegen.mechanics.exact contact|re
 - Linear limit (reduced creepage 1e-6) against Kalker's table: at the default grid (40 x 40
   extrapolated with 20 x 20) c11, c22, c23 agree within 0.4 % (a/b = 0.5 ... 2), 0.6 %
   (0.1 ... 5) and 1.2 % (c22 at a/b = 10); plain 40 x 40 is 0.5-1.7 % off (a/b = 0.5 ... 2;
-  c23 low, c11 and c22 high).
+  c23 low, c11 and c22 high). The moment: ``Mz = G (ab)^1.5 c23 eta`` (reciprocity) within
+  0.3 % (a/b = 0.2 ... 5); ``-G (ab)^2 c33 phi`` within 3.3 % of the chapter's c33 (the
+  r^2-weighted spin moment converges slowest: plain 64 x 64 is 8 % high at a/b = 2).
 - Grid refinement, a/b = 1, partial slip (``refine``): plain grids converge at order ~1-1.4
   (16 ... 96 elements), the plain 96 x 96 still up to 0.4 % of mu N from the extrapolated pairs;
   the extrapolated pairs R(40,20), R(48,24), R(64,32), R(96,48) agree within 0.3 % of mu N.
 - CONTACT's circular case (60 x 60 SteadyGS, whose own grid error its header puts at up to
   0.6 %), all 44 exact rows: default grid max |dFx|, |dFy| 0.75 % of mu N, Mz within 2.7 % of
-  the sweep's largest |Mz|; 64 x 64 extrapolated 0.90 % and 3.3 %; plain 40 x 40 0.84 %, 1.7 %.
+  the sweep's largest |Mz|; 64 x 64 extrapolated 0.90 % and 3.3 %; plain 40 x 40 0.84 %, 1.7 %;
+  plain 96 x 96 0.37 %, 1.1 %. The extrapolated values move away from CONTACT's 60 x 60 as
+  they converge (32: 0.63 %, 40: 0.75 %, 48: 0.89 %, 64: 0.90 %): the remaining difference is
+  mostly CONTACT's own grid error, in the direction of the plain grids' error.
+- A faster grid: ``nx = ny = 32`` (extrapolated with 16) is 0.045 s per contact, within 0.35 %
+  of mu N of the 96/48 extrapolation (40: 0.21 %) and 0.8 % of Kalker's c_ij (40: 0.4 %).
 - Time per contact at the default grid: 0.12 s on average over those 44 rows (0.05-0.3 s:
   20-40 sweeps on ~1260 + ~310 elements; the halved grid's tractions start the fine grid;
   full sliding: microseconds), i.e. about 8 contacts/s per core; plain 96 x 96: 8 s.
