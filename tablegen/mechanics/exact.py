@@ -339,28 +339,32 @@ def _setup(nx: int, ny: int, r: float, box: float):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny):
+def _slip_at(i, j, wx, wy, Kv, dpx, dpy, i0, i1, nx, ny):
     """Slip at element (i, j): ``s = w + sum_J K(I - J) dp_J`` over the rows' support
-    ``i0 - 1 .. i1`` (``dp[j, i + 1]``: rows contiguous, a +1 offset in x)."""
+    ``i0 - 1 .. i1`` (``dp[j, i + 1]``: rows contiguous, a +1 offset in x). ``Kv`` is the
+    kernel by component with x reversed, ``Kv[c, ky + ny - 1, nx - kx]``, so that every row's
+    sum runs over contiguous memory."""
     sx = wx
     sy = wy
     for jj in range(ny):
         if i1[jj] < i0[jj]:
             continue
-        # contiguous slices: kernel offsets i - ii + nx for ii = i0 - 1 .. i1, stored reversed
-        Kr = K[j - jj + ny - 1]
+        ky = j - jj + ny - 1
         lo = i0[jj] - 1
         cnt = i1[jj] - lo + 1
-        kb = i - lo + nx
+        m0 = lo - i + nx  # nx - kx at ii = lo, increasing with ii
+        kxx = Kv[0, ky, m0:m0 + cnt]
+        kxy = Kv[1, ky, m0:m0 + cnt]
+        kyy = Kv[2, ky, m0:m0 + cnt]
         dxr = dpx[jj, lo + 1:lo + 1 + cnt]
         dyr = dpy[jj, lo + 1:lo + 1 + cnt]
+        ax = 0.0
+        ay = 0.0
         for t in range(cnt):
-            ax = dxr[t]
-            ay = dyr[t]
-            kx = kb - t
-            kxy = Kr[kx, 1]
-            sx += Kr[kx, 0] * ax + kxy * ay
-            sy += kxy * ax + Kr[kx, 2] * ay
+            ax += kxx[t] * dxr[t] + kxy[t] * dyr[t]
+            ay += kxy[t] * dxr[t] + kyy[t] * dyr[t]
+        sx += ax
+        sy += ay
     return sx, sy
 
 
@@ -398,6 +402,11 @@ def _solve(
     ``(Fx, Fy)/(mu N)``, ``Mz/(mu N sqrt(ab))`` and the sweeps used (-1: not converged).
     """
     xs, ys, hx, hy, i0, i1, g = _setup(nx, ny, r, box)
+    Kv = np.empty((3, 2 * ny - 1, 2 * nx + 1))
+    for c in range(3):
+        for ky in range(2 * ny - 1):
+            for m in range(2 * nx + 1):
+                Kv[c, ky, m] = K[ky, 2 * nx - m, c]
     px = np.zeros((ny, nx + 2))  # [j, i + 1]; columns 0 and nx + 1 stay zero (exterior)
     py = np.zeros((ny, nx + 2))
     dpx = np.zeros((ny, nx + 2))
@@ -451,7 +460,7 @@ def _solve(
                 for i in range(i0[j], i1[j] + 1):
                     wx = xi - phi * ys[j]
                     wy = eta + phi * xs[i]
-                    s_x, s_y = _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny)
+                    s_x, s_y = _slip_at(i, j, wx, wy, Kv, dpx, dpy, i0, i1, nx, ny)
                     # first non-adhesion element downstream (slip, or the exterior i0 - 1)
                     jx = i - 1
                     while jx >= i0[j] and state[jx, j] == ADHESION:
@@ -499,7 +508,7 @@ def _solve(
             for i in range(i0[j], i1[j] + 1):
                 wx = xi - phi * ys[j]
                 wy = eta + phi * xs[i]
-                sx[i, j], sy[i, j] = _slip_at(i, j, wx, wy, K, dpx, dpy, i0, i1, nx, ny)
+                sx[i, j], sy[i, j] = _slip_at(i, j, wx, wy, Kv, dpx, dpy, i0, i1, nx, ny)
     fx = 0.0
     fy = 0.0
     mz = 0.0
