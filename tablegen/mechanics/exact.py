@@ -107,12 +107,13 @@ Accuracy and cost (measured with ``python -m tablegen.mechanics.exact contact|re
   plain 96 x 96 0.37 %, 1.1 %. The extrapolated values move away from CONTACT's 60 x 60 as
   they converge (32: 0.63 %, 40: 0.75 %, 48: 0.89 %, 64: 0.90 %): the remaining difference is
   mostly CONTACT's own grid error, in the direction of the plain grids' error.
-- A faster grid: ``nx = ny = 32`` (extrapolated with 16) is 0.045 s per contact, within 0.35 %
+- A faster grid: ``nx = ny = 32`` (extrapolated with 16) is 0.04 s per contact, within 0.35 %
   of mu N of the 96/48 extrapolation (40: 0.21 %) and 0.8 % of Kalker's c_ij (40: 0.4 %).
-- Time per contact at the default grid: 0.12 s on average over those 44 rows (0.05-0.3 s:
-  20-40 sweeps on ~1260 + ~310 elements; the halved grid's tractions start the fine grid;
-  full sliding: microseconds), i.e. about 8 contacts/s per core; plain 96 x 96: 8 s.
-  ``exact_normalised_batch`` runs contacts on threads (the kernel releases the GIL).
+- Time per contact at the default grid: 0.06-0.09 s on average over those 44 rows (machine
+  load average ~6 on its 2 cores during the runs; 20-40 sweeps on ~1260 + ~310 elements, the
+  halved grid's tractions starting the fine grid; full sliding: microseconds), i.e. 10-15
+  contacts/s per core; 64 x 64 extrapolated: 0.45 s. ``exact_normalised_batch`` runs
+  contacts on threads (the kernel releases the GIL).
 - FASTSIM against this solver (``fastsim``; issue 19 part 4): the parabolic bound is closer
   in the forces (worst 4.0 % of mu N in pure creepage, 8.6 % with spin; elliptic 5.7 % and
   14 %), the elliptic one in the spin moment.
