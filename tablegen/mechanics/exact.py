@@ -139,6 +139,7 @@ __all__ = [
     "exact_normalised",
     "exact_normalised_batch",
     "influence_kernels",
+    "matched_box",
 ]
 
 DEFAULT_N = 40
