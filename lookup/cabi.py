@@ -1,12 +1,14 @@
 """C ABI of the runtime: the single-query kernels as numba ``cfunc``s a C host calls by pointer.
 
 The packed table (`lookup.layout`, ``Table.kernel_args()``) is one C-contiguous float64 block,
-so a host needs only a ``const double *`` to it and the three function addresses:
+so a host needs only a ``const double *`` to it, its length in words and the three function
+addresses:
 
     import lookup, lookup.cabi
     table = lookup.open_table("tables/S1002_UIC60.zarr")
     pk = table.kernel_args()             # keep `table` (or `pk`) alive while C holds the pointer
     table_ptr = pk.ctypes.data           # const double *
+    words = pk.size                      # long long: the block's length in float64 words
     fns = lookup.cabi.addresses()        # {"lookup_creep": address, "lookup_geometry": ...}
 
 The C declarations (typedefs of the three function pointers, the column indices and the error
@@ -17,8 +19,12 @@ out-of-range rules are theirs (and docs/CONVENTIONS.md). They hold no state and 
 (work arrays are the caller's), need no GIL and may run on several threads at once; the code
 lives as long as this module stays imported. Like the kernels they do not validate inputs:
 finite pose and creepages (reduced creepages may be +-inf), ``a_over_b > 0``, ``mu >= 0``,
-``load >= 0`` with a total load. Each first checks the packed layout (version word and field
-count) and returns `ERR_LAYOUT` without touching its outputs if it is not this module's.
+``load >= 0`` with a total load. Each first checks the block against the length the host
+passes (`lookup.layout.layout_error`: version word, field count, every count, every part's
+offset and extent, the axes' ends; O(1), about 60 header words) and returns `ERR_LAYOUT`
+without touching its outputs, and without reading beyond ``words``, if it is not a sound
+packed table of this layout: a truncated, crafted or foreign buffer is refused, never read
+out of bounds.
 
 Cached by numba, keyed on the sources (`lookup.numba_cache.source_key`: numba's own key would
 miss a changed kernel); nothing is compiled at import, the first `addresses()` call compiles
@@ -45,11 +51,15 @@ from lookup.layout import (
     H_NSLOT,
     H_VERSION,
     HEADER,
+    MAX_SLOTS,
     NFIELD,
     NFORCE,
     NRESULTANT,
     PACK_VERSION,
     RESULTANT_FIELDS,
+    creep_ok,
+    pose_ok,
+    table_ok,
 )
 from lookup.numba_cache import source_key
 from lookup.points import creep_point, forces_point, geometry_point
@@ -57,8 +67,8 @@ from lookup.points import creep_point, forces_point, geometry_point
 # (and lookup_creep, lookup_geometry, lookup_forces: the cfuncs, compiled on first access)
 __all__ = ["C_HEADER", "ERR_LAYOUT", "HEADER_PATH", "addresses", "functions", "write_header"]
 
-#: Return code of every function when ``pk`` is not a packed table of this layout (its version
-#: word differs from `lookup.layout.PACK_VERSION` or its field count from ``NFIELD``).
+#: Return code of every function when ``pk`` (of ``words`` float64 words) is not a sound packed
+#: table of this layout (`lookup.layout.layout_error` is not 0).
 ERR_LAYOUT = -1
 #: The header file shipped with the package (same text as `C_HEADER`).
 HEADER_PATH = Path(__file__).with_name("lookup.h")
@@ -67,22 +77,18 @@ _dp = types.CPointer(types.float64)
 _u8p = types.voidptr  # unsigned char *: viewed as numba booleans (one byte, 0 or 1)
 _OPTIONS = dict(cache=True, error_model="numpy")
 
-_SIG_CREEP = types.intc(_dp, types.float64, types.float64, types.float64, types.float64, _dp)
-_SIG_GEOMETRY = types.intc(_dp, types.float64, types.float64, types.float64, types.intc,
-                           types.intc, _dp, _u8p)
-_SIG_FORCES = types.intc(_dp, types.float64, types.float64, types.float64, _dp, _dp, _dp, _dp,
-                         types.float64, types.intc, types.intc, types.intc, _dp, _u8p, _dp, _dp,
-                         _u8p)
+_d, _i, _n = types.float64, types.intc, types.int64  # double, int, long long (words)
+_SIG_CREEP = _i(_dp, _n, _d, _d, _d, _d, _dp)
+_SIG_GEOMETRY = _i(_dp, _n, _d, _d, _d, _i, _i, _dp, _u8p)
+_SIG_FORCES = _i(_dp, _n, _d, _d, _d, _dp, _dp, _dp, _dp, _d, _i, _i, _i, _dp, _u8p, _dp, _dp,
+                 _u8p)
 
 
 @numba.njit(cache=True, inline="always")
-def _table(pk_ptr):
-    """(pk, ok): the packed table behind ``pk_ptr`` as an array of its own length, and whether
-    its layout is this module's (when not, ``pk`` is the header only)."""
-    head = numba.carray(pk_ptr, HEADER)
-    if head[H_VERSION] != PACK_VERSION or head[H_NFIELD] != NFIELD:
-        return head, False
-    return numba.carray(pk_ptr, int(head[H_LENGTH])), True
+def _table(pk_ptr, words):
+    """The ``words`` float64 words behind ``pk_ptr`` as an array (checked by the caller with
+    `lookup.layout.creep_ok`, `pose_ok` or `table_ok` before anything else is read)."""
+    return numba.carray(pk_ptr, max(words, 0))
 
 
 def _compile(key: str):
@@ -92,12 +98,12 @@ def _compile(key: str):
     cache index key, makes a changed kernel recompile them."""
 
     @numba.cfunc(_SIG_CREEP, **_OPTIONS)
-    def lookup_creep(pk_ptr, a_over_b, ux, uy, uphi, out_ptr):
+    def lookup_creep(pk_ptr, words, a_over_b, ux, uy, uphi, out_ptr):
         """`lookup.points.creep_point`: ``out3`` = (fx, fy, mz); returns 1 if a/b was
         clamped."""
         key  # noqa: B018 (the cache key)
-        pk, ok = _table(pk_ptr)
-        if not ok:
+        pk = _table(pk_ptr, words)
+        if not creep_ok(pk, pk.shape[0]):
             return ERR_LAYOUT
         fx, fy, mz, outside = creep_point(pk, a_over_b, ux, uy, uphi)
         out = numba.carray(out_ptr, 3)
@@ -107,12 +113,12 @@ def _compile(key: str):
         return 1 if outside else 0
 
     @numba.cfunc(_SIG_GEOMETRY, **_OPTIONS)
-    def lookup_geometry(pk_ptr, ty, roll, yaw, right, nan_outside, out_ptr, valid_ptr):
+    def lookup_geometry(pk_ptr, words, ty, roll, yaw, right, nan_outside, out_ptr, valid_ptr):
         """`lookup.points.geometry_point`: ``out`` (nslot, NFIELD), ``valid`` (nslot); returns
         1 if the pose was clamped."""
         key  # noqa: B018 (the cache key)
-        pk, ok = _table(pk_ptr)
-        if not ok:
+        pk = _table(pk_ptr, words)
+        if not pose_ok(pk, pk.shape[0]):
             return ERR_LAYOUT
         nslot = int(pk[H_NSLOT])
         out = numba.carray(out_ptr, (nslot, NFIELD))
@@ -121,13 +127,13 @@ def _compile(key: str):
         return 1 if outside else 0
 
     @numba.cfunc(_SIG_FORCES, **_OPTIONS)
-    def lookup_forces(pk_ptr, ty, roll, yaw, xi_ptr, eta_ptr, phi_ptr, mu_ptr, load,
+    def lookup_forces(pk_ptr, words, ty, roll, yaw, xi_ptr, eta_ptr, phi_ptr, mu_ptr, load,
                       load_is_approach, right, nan_outside, geo_ptr, valid_ptr, out_ptr, res_ptr,
                       creep_outside_ptr):
         """`lookup.points.forces_point`; returns 1 if the pose was clamped."""
         key  # noqa: B018 (the cache key)
-        pk, ok = _table(pk_ptr)
-        if not ok:
+        pk = _table(pk_ptr, words)
+        if not table_ok(pk, pk.shape[0]):
             return ERR_LAYOUT
         nslot = int(pk[H_NSLOT])
         outside = forces_point(
@@ -186,8 +192,11 @@ def _c_header() -> str:
         " * them). SI throughout (m, rad, N, 1/m). Frames, signs and the right-wheel mirror:",
         " * lookup/points.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL",
         " * and do not validate input (finite pose and creepages, a_over_b > 0, mu >= 0, a total",
-        " * load >= 0). Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT (outputs",
-        " * untouched) when pk is not a packed table of this layout. Booleans are unsigned char",
+        " * load >= 0). words: the length of the block pk in doubles (Table.kernel_args().size):",
+        " * every function checks the block against it first (counts, offsets, extents) and reads",
+        " * nothing beyond it. Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT",
+        " * (outputs untouched) when pk is not a sound packed table of this layout (truncated,",
+        " * crafted or foreign). Booleans are unsigned char",
         " * 0/1; integer flags are 0 = false, nonzero = true. Arrays are C order.",
         " */",
         "#ifndef LOOKUP_H",
@@ -213,25 +222,31 @@ def _c_header() -> str:
         *_defines("FORCE", FORCE_FIELDS),
         *_defines("RES", RESULTANT_FIELDS),
         "",
-        "/* number of contact slots of a packed table (the length of the per-slot arrays) */",
-        "static inline long lookup_slot_count(const double *pk) "
-        "{ return (long)pk[LOOKUP_H_NSLOT]; }",
+        "/* number of contact slots of a packed table of `words` doubles (the length of the",
+        " * per-slot arrays), or -1 if it is too short or not this layout */",
+        "static inline long lookup_slot_count(const double *pk, long long words)",
+        "{",
+        "    if (words < LOOKUP_HEADER || pk[LOOKUP_H_VERSION] != LOOKUP_PACK_VERSION ||",
+        f"        !(pk[LOOKUP_H_NSLOT] >= 1 && pk[LOOKUP_H_NSLOT] <= {MAX_SLOTS}))",
+        "        return -1;",
+        "    return (long)pk[LOOKUP_H_NSLOT];",
+        "}",
         "",
         "/* Normalised FASTSIM forces from the creep table (lookup.points.creep_point).",
         " * a_over_b ellipse ratio (-); ux, uy, uphi reduced creepages (-, unbounded,",
         " * lookup/similarity.py). out3 = (fx, fy, mz): fx = Fx/(mu N), fy = Fy/(mu N),",
         " * mz = Mz/(mu N sqrt(ab)). Returns 1 when ln(a/b) left the table's range (clamped). */",
-        "typedef int (*lookup_creep_fn)(const double *pk, double a_over_b, double ux, double uy,",
-        "                               double uphi, double *out3);",
+        "typedef int (*lookup_creep_fn)(const double *pk, long long words, double a_over_b,",
+        "                               double ux, double uy, double uphi, double *out3);",
         "",
         "/* Per-slot pose fields at one pose (lookup.points.geometry_point). ty (m), roll, yaw",
         " * (rad): wheelset pose; right != 0: the right wheel (table read at -ty, -roll, -yaw,",
         " * y_contact returned in the track frame). out [nslot][LOOKUP_NFIELD] (NaN in invalid",
         " * slots), valid [nslot]. nan_outside != 0: a pose outside the table gives no valid slot.",
         " * Returns 1 when the pose left the table (clamped). */",
-        "typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, double yaw,",
-        "                                  int right, int nan_outside, double *out,",
-        "                                  unsigned char *valid);",
+        "typedef int (*lookup_geometry_fn)(const double *pk, long long words, double ty,",
+        "                                  double roll, double yaw, int right, int nan_outside,",
+        "                                  double *out, unsigned char *valid);",
         "",
         "/* Contact forces of one wheel at one pose (lookup.points.forces_point). xi, eta (-),",
         " * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal",
@@ -244,7 +259,8 @@ def _c_header() -> str:
         " * N_total, approach; NaN if no slot is valid); creep_outside [nslot]: a loaded contact's",
         " * a/b clamped to the creep table (unlike Table.forces(outside='nan'), its Fx, Fy, Mz",
         " * are not set to NaN). Returns 1 when the pose left the table (clamped). */",
-        "typedef int (*lookup_forces_fn)(const double *pk, double ty, double roll, double yaw,",
+        "typedef int (*lookup_forces_fn)(const double *pk, long long words, double ty,",
+        "                                double roll, double yaw,",
         "                                const double *xi, const double *eta, const double *phi,",
         "                                const double *mu, double load, int load_is_approach,",
         "                                int right, int nan_outside, double *geo,",

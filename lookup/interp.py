@@ -306,8 +306,10 @@ def pose_locate(pk, ty, roll, yaw, right):
 
 @numba.njit(cache=True, inline="always")
 def cell_mask(pk, c):
-    """The bits of the slots valid at one of the corners of flat pose cell ``c``."""
-    return int(load(pk, int(pk[H_CELLS]) + c))
+    """The bits of the slots valid at one of the corners of flat pose cell ``c``, restricted
+    to the table's nslot slots (a crafted mask cannot send a kernel to a slot that is not
+    there)."""
+    return int(load(pk, int(pk[H_CELLS]) + c)) & ((1 << int(pk[H_NSLOT])) - 1)
 
 
 @numba.njit(cache=True, inline="always")

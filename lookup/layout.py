@@ -28,8 +28,11 @@ each part on a 64-byte line):
 Columns, so that no kernel addresses a field by a bare number: `P_*` pose fields (from
 `lookup.format.POSE_FIELD_INDEX`), `O_*` per-contact outputs of the forces (`FORCE_FIELDS`),
 `R_*` per-pose outputs (`RESULTANT_FIELDS`), `C_*` creep outputs (`CREEP_FIELDS`), `K_*`
-Kalker coefficients (`KALKER_FIELDS`). Numpy only, but for the two njit accessors at the end.
+Kalker coefficients (`KALKER_FIELDS`). Numpy only, but for the njit accessors and `layout_error`
+(the O(1) check of a block every kernel entry point makes) at the end.
 """
+
+import math
 
 import numba
 import numpy as np
@@ -239,11 +242,173 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
 
 @numba.njit(cache=True, inline="always")
 def slot_count(pk):
-    """Number of contact slots of a packed table (the length of the per-slot work arrays)."""
+    """Number of contact slots of a packed table (the length of the per-slot work arrays).
+    Raises ValueError if ``pk`` is not a packed table (`layout_error`)."""
+    check_layout(pk)
     return int(pk[H_NSLOT])
 
 
 @numba.njit(cache=True, inline="always")
 def shear_modulus(pk):
-    """Shear modulus G (Pa) of the table's material (for `lookup.similarity.flexibilities`)."""
+    """Shear modulus G (Pa) of the table's material (for `lookup.similarity.flexibilities`).
+    Raises ValueError if ``pk`` is not a packed table (`layout_error`)."""
+    check_layout(pk)
     return pk[H_G]
+
+
+#: Codes of `layout_error` (0: a sound packed table of this layout).
+LAYOUT_OK, LAYOUT_SHORT, LAYOUT_VERSION, LAYOUT_POSE, LAYOUT_CREEP, LAYOUT_KALKER = range(6)
+LAYOUT_MESSAGES = ("ok", "buffer shorter than its header or its declared length",
+                   "not this packed layout (version word or field count)",
+                   "pose part: a count, offset, extent or axis out of range",
+                   "creep part: a count, offset, extent or axis out of range",
+                   "kalker part: a count, offset, extent or step out of range")
+
+
+@numba.njit(cache=True, inline="always")
+def _whole(v):
+    """``v`` is an integer (False for NaN)."""
+    return v == math.floor(v)
+
+
+@numba.njit(cache=True, inline="always")
+def _span(pk, h, size, length):
+    """The part at header offset word ``h`` spans ``size`` words inside [HEADER, length)."""
+    off = pk[h]
+    return (off >= HEADER) & (off + size <= length) & (off == math.floor(off))
+
+
+@numba.njit(cache=True, inline="always")
+def _axis(pk, h_off, n, h_invh):
+    """The axis at header offset ``h_off`` (``n`` nodes, inside the block) has finite ordered
+    ends and a finite 1/step >= 0: what keeps `lookup.interp.locate` on it."""
+    o = int(pk[h_off])
+    x0 = pk[o]
+    xn = pk[o + int(n) - 1]
+    g = pk[h_invh]
+    return (x0 <= xn) & (abs(x0) < math.inf) & (abs(xn) < math.inf) & (g >= 0.0) & (g < math.inf)
+
+
+@numba.njit(cache=True, inline="always")
+def _head_ok(pk, n):
+    """The block is at least its header, of this layout, and its declared length <= n."""
+    if n < HEADER or pk.shape[0] < n:
+        return False
+    length = pk[H_LENGTH]
+    return ((pk[H_VERSION] == PACK_VERSION) & (pk[H_NFIELD] == NFIELD) & (length >= HEADER)
+            & (length <= n))
+
+
+@numba.njit(cache=True, inline="always")
+def pose_part_ok(pk):
+    """The pose part (axes, records, cell masks) of a block whose header passed `_head_ok`."""
+    nty, nroll, nyaw, nslot = pk[H_NTY], pk[H_NROLL], pk[H_NYAW], pk[H_NSLOT]
+    length = pk[H_LENGTH]
+    lim = 1e15  # counts (and their products below) stay exact integers in float64
+    if not ((nty >= 1.0) & (nroll >= 1.0) & (nyaw >= 1.0) & (nslot >= 1.0) & (nty < lim)
+            & (nroll < lim) & (nyaw < lim) & (nslot <= MAX_SLOTS) & _whole(nty) & _whole(nroll)
+            & _whole(nyaw) & _whole(nslot)):
+        return False
+    nodes = nty * nroll * nyaw * nslot
+    cells = max(nty - 1.0, 1.0) * max(nroll - 1.0, 1.0) * max(nyaw - 1.0, 1.0)
+    if not (_span(pk, H_TY, nty, length) & _span(pk, H_ROLL, nroll, length)
+            & _span(pk, H_YAW, nyaw, length) & _span(pk, H_A, nodes * RECORD_A, length)
+            & _span(pk, H_B, nodes * RECORD_B, length) & _span(pk, H_CELLS, cells, length)):
+        return False
+    return (_axis(pk, H_TY, nty, H_INVH_TY) & _axis(pk, H_ROLL, nroll, H_INVH_ROLL)
+            & _axis(pk, H_YAW, nyaw, H_INVH_YAW))
+
+
+@numba.njit(cache=True, inline="always")
+def creep_part_ok(pk):
+    """The creep part (axes, t-paired float32 block) of a block whose header passed
+    `_head_ok`."""
+    nab, ns, nt, nsig = pk[H_NAB], pk[H_NS], pk[H_NT], pk[H_NSIGMA]
+    length = pk[H_LENGTH]
+    lim = 1e15
+    if not ((nab >= 1.0) & (ns >= 2.0) & (nt >= 2.0) & (nsig >= 2.0) & (nab < lim)
+            & (ns < lim) & (nt < lim) & (nsig < lim) & _whole(nab) & _whole(ns) & _whole(nt)
+            & _whole(nsig)):
+        return False
+    words = 0.5 * (nab * ns * (nt - 1.0) * nsig * CREEP_PAIR) + 1.0  # with the closing zero
+    if not (_span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
+            & _span(pk, H_T, nt, length) & _span(pk, H_SIGMA, nsig, length)
+            & _span(pk, H_F, words, length)):
+        return False
+    return (_axis(pk, H_LOG_AB, nab, H_INVH_AB) & _axis(pk, H_S, ns, H_INVH_S)
+            & _axis(pk, H_T, nt, H_INVH_T) & _axis(pk, H_SIGMA, nsig, H_INVH_SIGMA))
+
+
+@numba.njit(cache=True, inline="always")
+def kalker_part_ok(pk):
+    """The kalker part of a block whose header passed `_head_ok`."""
+    nk, g, x0 = pk[H_NK], pk[H_KINVH], pk[H_KX0]
+    return ((nk >= 2.0) & (nk < 1e15) & _whole(nk)
+            & _span(pk, H_KC, nk * KALKER_RECORD, pk[H_LENGTH]) & (g >= 0.0) & (g < math.inf)
+            & (abs(x0) < math.inf))
+
+
+@numba.njit(cache=True)
+def layout_error(pk, n):
+    """Check a packed table of ``n`` float64 words before any kernel reads it: 0
+    (`LAYOUT_OK`) or the `LAYOUT_*` code of the first defect (`LAYOUT_MESSAGES`).
+
+    Checks, against ``n`` and the header alone (O(1), about 60 words, no loop): the version
+    word and field count; every node and slot count in range (1 <= nslot <= MAX_SLOTS); every
+    part's offset and extent inside the declared length, and the declared length <= n; the
+    ends and steps of every axis finite and ordered; counts and offsets integers. Together with
+    the kernels' own clamping (cell indices, the slot mask `lookup.interp.cell_mask`) this
+    keeps every read inside the block whatever its content. Values may still be garbage: a
+    table's integrity is `lookup.format`'s check at open.
+    """
+    if not _head_ok(pk, n):
+        return LAYOUT_VERSION if n >= HEADER and pk.shape[0] >= n and (
+            pk[H_VERSION] != PACK_VERSION or pk[H_NFIELD] != NFIELD) else LAYOUT_SHORT
+    if not pose_part_ok(pk):
+        return LAYOUT_POSE
+    if not creep_part_ok(pk):
+        return LAYOUT_CREEP
+    if not kalker_part_ok(pk):
+        return LAYOUT_KALKER
+    return LAYOUT_OK
+
+
+@numba.njit(cache=True, inline="always")
+def table_ok(pk, n):
+    """`layout_error` is 0 (``pk`` of ``n`` words is a sound packed table), inlined: what the
+    entry points reading every part check."""
+    return _head_ok(pk, n) and pose_part_ok(pk) and creep_part_ok(pk) and kalker_part_ok(pk)
+
+
+@numba.njit(cache=True, inline="always")
+def creep_ok(pk, n):
+    """`table_ok` for the entry points that read the creep part only."""
+    return _head_ok(pk, n) and creep_part_ok(pk)
+
+
+@numba.njit(cache=True, inline="always")
+def pose_ok(pk, n):
+    """`table_ok` for the entry points that read the pose part only."""
+    return _head_ok(pk, n) and pose_part_ok(pk)
+
+
+@numba.njit(cache=True, inline="always")
+def check_layout(pk):
+    """Raise ValueError unless the array ``pk`` is a sound packed table over its whole length
+    (`table_ok`): the first step of the njit entry points that read all of it."""
+    if not table_ok(pk, pk.shape[0]):
+        raise ValueError("not a packed table of this layout (lookup.layout.layout_error)")
+
+
+@numba.njit(cache=True, inline="always")
+def check_creep_layout(pk):
+    """`check_layout` for the entry points that read the creep part only (`creep_point`)."""
+    if not creep_ok(pk, pk.shape[0]):
+        raise ValueError("not a packed table of this layout (lookup.layout.layout_error)")
+
+
+@numba.njit(cache=True, inline="always")
+def check_pose_layout(pk):
+    """`check_layout` for the entry points that read the pose part only (`geometry_point`)."""
+    if not pose_ok(pk, pk.shape[0]):
+        raise ValueError("not a packed table of this layout (lookup.layout.layout_error)")

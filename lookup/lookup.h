@@ -8,8 +8,11 @@
  * them). SI throughout (m, rad, N, 1/m). Frames, signs and the right-wheel mirror:
  * lookup/points.py and docs/CONVENTIONS.md. The functions are thread-safe, need no GIL
  * and do not validate input (finite pose and creepages, a_over_b > 0, mu >= 0, a total
- * load >= 0). Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT (outputs
- * untouched) when pk is not a packed table of this layout. Booleans are unsigned char
+ * load >= 0). words: the length of the block pk in doubles (Table.kernel_args().size):
+ * every function checks the block against it first (counts, offsets, extents) and reads
+ * nothing beyond it. Return: 0 in range, 1 outside (clamped), or LOOKUP_ERR_LAYOUT
+ * (outputs untouched) when pk is not a sound packed table of this layout (truncated,
+ * crafted or foreign). Booleans are unsigned char
  * 0/1; integer flags are 0 = false, nonzero = true. Arrays are C order.
  */
 #ifndef LOOKUP_H
@@ -68,24 +71,31 @@
 #define LOOKUP_RES_N_TOTAL 3
 #define LOOKUP_RES_APPROACH 4
 
-/* number of contact slots of a packed table (the length of the per-slot arrays) */
-static inline long lookup_slot_count(const double *pk) { return (long)pk[LOOKUP_H_NSLOT]; }
+/* number of contact slots of a packed table of `words` doubles (the length of the
+ * per-slot arrays), or -1 if it is too short or not this layout */
+static inline long lookup_slot_count(const double *pk, long long words)
+{
+    if (words < LOOKUP_HEADER || pk[LOOKUP_H_VERSION] != LOOKUP_PACK_VERSION ||
+        !(pk[LOOKUP_H_NSLOT] >= 1 && pk[LOOKUP_H_NSLOT] <= 52))
+        return -1;
+    return (long)pk[LOOKUP_H_NSLOT];
+}
 
 /* Normalised FASTSIM forces from the creep table (lookup.points.creep_point).
  * a_over_b ellipse ratio (-); ux, uy, uphi reduced creepages (-, unbounded,
  * lookup/similarity.py). out3 = (fx, fy, mz): fx = Fx/(mu N), fy = Fy/(mu N),
  * mz = Mz/(mu N sqrt(ab)). Returns 1 when ln(a/b) left the table's range (clamped). */
-typedef int (*lookup_creep_fn)(const double *pk, double a_over_b, double ux, double uy,
-                               double uphi, double *out3);
+typedef int (*lookup_creep_fn)(const double *pk, long long words, double a_over_b,
+                               double ux, double uy, double uphi, double *out3);
 
 /* Per-slot pose fields at one pose (lookup.points.geometry_point). ty (m), roll, yaw
  * (rad): wheelset pose; right != 0: the right wheel (table read at -ty, -roll, -yaw,
  * y_contact returned in the track frame). out [nslot][LOOKUP_NFIELD] (NaN in invalid
  * slots), valid [nslot]. nan_outside != 0: a pose outside the table gives no valid slot.
  * Returns 1 when the pose left the table (clamped). */
-typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, double yaw,
-                                  int right, int nan_outside, double *out,
-                                  unsigned char *valid);
+typedef int (*lookup_geometry_fn)(const double *pk, long long words, double ty,
+                                  double roll, double yaw, int right, int nan_outside,
+                                  double *out, unsigned char *valid);
 
 /* Contact forces of one wheel at one pose (lookup.points.forces_point). xi, eta (-),
  * phi (1/m), mu (-): [nslot] each, per contact in its contact frame. load: total normal
@@ -98,7 +108,8 @@ typedef int (*lookup_geometry_fn)(const double *pk, double ty, double roll, doub
  * N_total, approach; NaN if no slot is valid); creep_outside [nslot]: a loaded contact's
  * a/b clamped to the creep table (unlike Table.forces(outside='nan'), its Fx, Fy, Mz
  * are not set to NaN). Returns 1 when the pose left the table (clamped). */
-typedef int (*lookup_forces_fn)(const double *pk, double ty, double roll, double yaw,
+typedef int (*lookup_forces_fn)(const double *pk, long long words, double ty,
+                                double roll, double yaw,
                                 const double *xi, const double *eta, const double *phi,
                                 const double *mu, double load, int load_is_approach,
                                 int right, int nan_outside, double *geo,

@@ -73,6 +73,9 @@ from lookup.layout import (
     O_N,
     RECORD_A,
     RECORD_B,
+    check_creep_layout,
+    check_layout,
+    check_pose_layout,
 )
 from lookup.physics import (
     common_approach,
@@ -141,6 +144,7 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
     located query and the input lines CREEP_INPUT_LEAD queries ahead of query k are prefetched
     too (8 + 4 % off 200 000 random queries).
     """
+    check_creep_layout(pk)
     pk = borrow(pk)
     a_over_b, ux, uy, uphi = borrow(a_over_b), borrow(ux), borrow(uy), borrow(uphi)
     out, outside = borrow(out), borrow(outside)
@@ -283,6 +287,7 @@ def geometry_kernel(pk, ty, roll, yaw, right, nan_outside, out, valid, outside):
     """Batch `lookup.points.geometry_point`: poses (n,), ``out`` (n, nslot, NFIELD), ``valid``
     (n, nslot), ``outside`` (n,) bool. Same bits, pipelined (GEOMETRY_LEAD, module docstring).
     """
+    check_pose_layout(pk)
     _geometry_pipeline(pk, (ty, roll, yaw), right, nan_outside, (out, valid, outside),
                        _pose_ring())
 
@@ -325,6 +330,7 @@ def forces_kernel(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, r
     poses; the earlier blind prefetch of the separate flag and field arrays cost more than it
     saved. The forces read record block A only: 8 words, one line, per corner and slot.)
     """
+    check_layout(pk)
     nslot = int(pk[H_NSLOT])
     work = ForcesWork(np.empty((nslot, NFIELD)), np.zeros((RING, nslot), dtype=np.int64),
                       np.zeros((RING, nslot, _NR)), np.empty(RING),

@@ -1,9 +1,11 @@
 """The per-point njit API of the runtime: one query per call, on the packed table.
 
-Each function takes the table as ``pk = Table.kernel_args()`` (`lookup.layout`) and assumes
-clean input (the `lookup.table.Table` methods validate). They are callable from a user's own
-``@njit`` code (examples/numba_loop.py) and are what the C ABI wraps (`lookup.cabi`); the
-batch kernels of `lookup.pipelines` compute the same bits, pipelined.
+Each function takes the table as ``pk = Table.kernel_args()`` (`lookup.layout`), first checks
+that it is one (`lookup.layout.check_layout`, O(1): a ValueError for any other array, never a
+read outside it) and assumes clean other input (the `lookup.table.Table` methods validate).
+They are callable from a user's own ``@njit`` code (examples/numba_loop.py) and are what the C
+ABI wraps (`lookup.cabi`); the batch kernels of `lookup.pipelines` compute the same bits,
+pipelined.
 
 * `geometry_point`: the per-slot pose fields (columns `lookup.format.POSE_FIELD_INDEX`) at one
   pose, valid flags;
@@ -35,10 +37,10 @@ from lookup.interp import (
     creep_interp,
     creep_record,
     creep_strides,
-    kalker_coefficients,
     pose_blend,
     pose_locate,
 )
+from lookup.interp import kalker_coefficients as _kalker_coefficients
 from lookup.layout import (
     FORCE_FIELDS,
     K_C11,
@@ -52,6 +54,9 @@ from lookup.layout import (
     O_FY,
     O_MZ,
     RESULTANT_FIELDS,
+    check_creep_layout,
+    check_layout,
+    check_pose_layout,
     shear_modulus,
     slot_count,
 )
@@ -77,6 +82,7 @@ def creep_point(pk, a_over_b, ux, uy, uphi):
     `lookup.similarity`). fx = Fx/(mu N), fy = Fy/(mu N), mz = Mz/(mu N sqrt(ab)); ``outside``
     is True when ln(a/b) left the table's range (clamped).
     """
+    check_creep_layout(pk)
     pk = borrow(pk)
     p, t0, t1, t2, t3, sign_x, sign_y, outside = creep_cell(pk, creep_header(pk), a_over_b,
                                                             ux, uy, uphi)
@@ -95,6 +101,7 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
     although some corner holds a contact (a contact that changes slot inside the cell, at a
     jump), the slot with the largest weight is used: a pose never loses all its contacts.
     """
+    check_pose_layout(pk)
     pk = borrow(pk)
     return pose_blend(pk, pose_locate(pk, ty, roll, yaw, right), right, nan_outside, NFIELD,
                       True, out, valid)[0]
@@ -103,8 +110,17 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
 @numba.njit(cache=True)
 def kalker_kernel(pk, log_ab, out):
     """Batch `kalker_coefficients`: ``log_ab`` (n,) ln(a/b), ``out`` (n, 3) c11, c22, c23."""
+    check_layout(pk)
     for k in range(log_ab.shape[0]):
-        out[k, K_C11], out[k, K_C22], out[k, K_C23] = kalker_coefficients(pk, log_ab[k])
+        out[k, K_C11], out[k, K_C22], out[k, K_C23] = _kalker_coefficients(pk, log_ab[k])
+
+
+@numba.njit(cache=True, inline="always")
+def kalker_coefficients(pk, log_ab):
+    """Kalker's (c11, c22, c23) (-) the forces use at ``log_ab`` = ln(a/b)
+    (`lookup.interp.kalker_coefficients`)."""
+    check_layout(pk)
+    return _kalker_coefficients(pk, log_ab)
 
 
 @numba.njit(cache=True)
@@ -124,6 +140,7 @@ def forces_point(pk, ty, roll, yaw, xi, eta, phi, mu, load, load_is_approach, ri
     (nslot) bool: True where a loaded contact's a/b left the creep table (clamped).
     Returns ``outside`` (pose).
     """
+    check_layout(pk)
     pk, geo, valid, out, res = borrow(pk), borrow(geo), borrow(valid), borrow(out), borrow(res)
     cbrt_load = cbrt(load)  # independent of the geometry: its latency overlaps it
     outside, bits = pose_blend(pk, pose_locate(pk, ty, roll, yaw, right), right, nan_outside,

@@ -16,6 +16,7 @@ import pytest
 
 from lookup import cabi, layout, open_table
 from lookup.format import FORCES_NFIELD, POSE_FIELD_NAMES
+from tests.guard import guarded
 
 ROOT = Path(__file__).resolve().parents[1]
 LOOP_C = ROOT / "examples" / "c_host" / "loop.c"
@@ -24,10 +25,11 @@ _P = ctypes.c_void_p
 _I = ctypes.c_int
 _L = ctypes.c_long
 _D = ctypes.c_double
+_W = ctypes.c_longlong  # the table's length in words
 _SIGNATURES = {
-    "run_creep": [_P, _P, _L, _P, _P, _P, _P, _P, _P],
-    "run_geometry": [_P, _P, _L, _P, _P, _P, _I, _I, _P, _P, _P],
-    "run_forces": [_P, _P, _L, _P, _P, _P, _P, _P, _P, _P, _P, _I, _I, _I, _P, _P, _P, _P, _P],
+    "run_creep": [_P, _P, _W, _L, _P, _P, _P, _P, _P, _P],
+    "run_geometry": [_P, _P, _W, _L, _P, _P, _P, _I, _I, _P, _P, _P],
+    "run_forces": [_P, _P, _W, _L, _P, _P, _P, _P, _P, _P, _P, _P, _I, _I, _I, _P, _P, _P, _P, _P],
 }
 
 
@@ -137,7 +139,7 @@ def _run_creep(lib, pk: np.ndarray, ab, ux, uy, uphi):
     n = ab.size
     out = np.full((n, 3), -7.0)
     flags = np.full(n, 9, dtype=np.uint8)
-    rc = lib.run_creep(cabi.addresses()["lookup_creep"], _ptr(pk), n, _ptr(ab), _ptr(ux),
+    rc = lib.run_creep(cabi.addresses()["lookup_creep"], _ptr(pk), pk.size, n, _ptr(ab), _ptr(ux),
                        _ptr(uy), _ptr(uphi), _ptr(out), _ptr(flags))
     return rc, out, flags
 
@@ -161,7 +163,8 @@ def test_geometry_from_c_equals_the_python_api(lib, table, right, nan_outside):
     out = np.full((n, nslot, layout.NFIELD), -7.0)
     valid = np.full((n, nslot), 9, dtype=np.uint8)
     flags = np.full(n, 9, dtype=np.uint8)
-    rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(table.kernel_args()), n,
+    pk = table.kernel_args()
+    rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(pk), pk.size, n,
                           _ptr(ty), _ptr(roll), _ptr(yaw), int(right), int(nan_outside),
                           _ptr(out), _ptr(valid), _ptr(flags))
     side = "right" if right else "left"
@@ -198,7 +201,8 @@ def test_forces_from_c_equals_the_python_api(lib, table, right, mode):
     valid = np.full((n, nslot), 9, dtype=np.uint8)
     cflags = np.full((n, nslot), 9, dtype=np.uint8)
     flags = np.full(n, 9, dtype=np.uint8)
-    rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(table.kernel_args()), n,
+    pk = table.kernel_args()
+    rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(pk), pk.size, n,
                         _ptr(ty), _ptr(roll), _ptr(yaw), _ptr(xi), _ptr(eta), _ptr(phi),
                         _ptr(mu), _ptr(load), int(approach), int(right), int(nan_outside),
                         _ptr(out), _ptr(res), _ptr(valid), _ptr(cflags), _ptr(flags))
@@ -233,14 +237,14 @@ def test_a_foreign_layout_gives_the_error_code_and_leaves_outputs(lib, table, wo
     nslot, z = table.nslot, np.zeros(4)
     geo = np.full((4, nslot, layout.NFIELD), -7.0)
     valid = np.full((4, nslot), 9, dtype=np.uint8)
-    rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(bad), 4, _ptr(z), _ptr(z),
-                          _ptr(z), 0, 0, _ptr(geo), _ptr(valid), _ptr(flags))
+    rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(bad), bad.size, 4, _ptr(z),
+                          _ptr(z), _ptr(z), 0, 0, _ptr(geo), _ptr(valid), _ptr(flags))
     assert rc == cabi.ERR_LAYOUT and (geo == -7.0).all() and (valid == 9).all()
     c = np.zeros((4, nslot))
     load = np.full(4, 1e4)
     fout = np.full((4, nslot, layout.NFORCE), -7.0)
     res = np.full((4, layout.NRESULTANT), -7.0)
-    rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(bad), 4, _ptr(z), _ptr(z),
+    rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(bad), bad.size, 4, _ptr(z), _ptr(z),
                         _ptr(z), _ptr(c), _ptr(c), _ptr(c), _ptr(c), _ptr(load), 0,
                         0, 0, _ptr(fout), _ptr(res), _ptr(valid), _ptr(valid), _ptr(flags))
     assert rc == cabi.ERR_LAYOUT and (fout == -7.0).all() and (res == -7.0).all()
@@ -257,3 +261,52 @@ def test_cabi_imports_no_generator_or_analysis_library():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def _hostile(pk: np.ndarray):
+    """(name, buffer, words) a host might pass by mistake or by malice (issue 20, item 6)."""
+    out = [("no words", pk, 0), ("shorter than the header", pk, layout.HEADER - 1),
+           ("header only", pk, layout.HEADER), ("half a table", pk, pk.size // 2),
+           ("one word short", pk, pk.size - 1)]
+    for name, word, value in (("nslot 60", layout.H_NSLOT, 60.0),
+                              ("creep block past the end", layout.H_F, pk[layout.H_LENGTH]),
+                              ("pose records past the end", layout.H_A, pk[layout.H_LENGTH]),
+                              ("kalker nodes 1e9", layout.H_NK, 1e9),
+                              ("roll axis 1/step NaN", layout.H_INVH_ROLL, np.nan)):
+        b = pk.copy()
+        b[word] = value
+        out.append((name, b, b.size))
+    return out
+
+
+def test_truncated_or_crafted_buffers_are_refused_before_any_read(lib, table):
+    """Every function checks the block against the words the host passes: a short or crafted
+    buffer gives LOOKUP_ERR_LAYOUT with the outputs untouched. Each buffer ends at an
+    unreadable page (`tests.guard`): a read beyond ``words`` is a segfault, not a pass."""
+    pk = table.kernel_args()
+    nslot, z = table.nslot, np.zeros(2)
+    for name, buf, words in _hostile(pk):
+        own = guarded(buf[:words])
+        out = np.full((2, 3), -7.0)
+        flags = np.full(2, 9, dtype=np.uint8)
+        rc = lib.run_creep(cabi.addresses()["lookup_creep"], _ptr(own), words, 2, _ptr(z + 1.0),
+                           _ptr(z), _ptr(z), _ptr(z), _ptr(out), _ptr(flags))
+        creep_refused = not name.startswith(("nslot", "pose", "kalker", "roll"))
+        if creep_refused:
+            assert rc == cabi.ERR_LAYOUT and (out == -7.0).all(), name
+        else:  # a defect outside the creep part: the creep lookup reads none of it
+            assert rc == 0 and np.isfinite(out).all(), name
+        geo = np.full((2, nslot, layout.NFIELD), -7.0)
+        valid = np.full((2, nslot), 9, dtype=np.uint8)
+        rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(own), words, 2, _ptr(z),
+                              _ptr(z), _ptr(z), 0, 0, _ptr(geo), _ptr(valid), _ptr(flags))
+        if not name.startswith(("creep", "kalker")):
+            assert rc == cabi.ERR_LAYOUT and (geo == -7.0).all() and (valid == 9).all(), name
+        c = np.zeros((2, nslot))
+        fout = np.full((2, nslot, layout.NFORCE), -7.0)
+        res = np.full((2, layout.NRESULTANT), -7.0)
+        rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(own), words, 2, _ptr(z),
+                            _ptr(z), _ptr(z), _ptr(c), _ptr(c), _ptr(c), _ptr(c), _ptr(z + 1e4),
+                            0, 0, 0, _ptr(fout), _ptr(res), _ptr(valid), _ptr(valid),
+                            _ptr(flags))
+        assert rc == cabi.ERR_LAYOUT and (fout == -7.0).all() and (res == -7.0).all(), name
