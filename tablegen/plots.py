@@ -25,7 +25,9 @@ __all__ = [
     "plot_creep_saturation",
     "plot_delta_r",
     "plot_table",
+    "plot_theory_comparison",
     "plot_wheelset_table",
+    "theory_sweeps",
 ]
 
 
@@ -298,6 +300,89 @@ def plot_creep_curves(curves: dict, path: str | os.PathLike, title: str | None =
     head = (f"centred tread contact: N = {1e-3 * c['N']:.0f} kN, μ = {c['mu']:g}, "
             f"a = {1e3 * c['a']:.2f} mm, b = {1e3 * c['b']:.2f} mm (μN dotted)")
     fig.suptitle(f"{title}\n{head}" if title else head, fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    return fig
+
+
+def theory_sweeps(contact_csv: str | os.PathLike, n: int = 21) -> dict:
+    """The sweeps of CONTACT's circular-contact file (``../shared/reference-data/
+    contact_creep/circular_contact_creep_curves.csv``: a = b = 6.23 mm, N = 80 kN, mu = 0.3,
+    G = 82.03 GPa, nu = 0.28) through Kalker's exact theory (`tablegen.mechanics.exact`) and
+    FASTSIM with the parabolic and the elliptic traction bound, on ``n`` creepages each, and
+    CONTACT's own exact points. Returns ``{sweep: {"x", "exact", "parabolic", "elliptic",
+    "contact_x", "contact"}}`` with (n, 3) arrays of Fx, Fy (N), Mz (N m)."""
+    import csv
+    from pathlib import Path
+
+    from tablegen.mechanics.exact import exact
+    from tablegen.mechanics.fastsim import fastsim
+    from tablegen.mechanics.kalker import creep_coefficients
+
+    lines = [ln for ln in Path(contact_csv).read_text(encoding="utf-8").splitlines()
+             if ln and not ln.startswith("#")]
+    recs = list(csv.DictReader(lines))
+    num = ("a", "b", "xi", "eta", "phi", "Fx", "Fy", "Mz")
+    ex = {k: np.array([float(r[k]) for r in recs if r["theory"] == "exact"]) for k in num}
+    a = float(ex["a"][0])
+    N, mu, G, nu = 80e3, 0.3, 8.203125e10, 0.28
+    c = creep_coefficients(np.array([1.0]), nu)
+    cij = (float(c.c11[0]), float(c.c22[0]), float(c.c23[0]))
+    sweeps = {"Fx(xi)": ("xi", 5e-3, (1.0, 0.0, 0.0), 0.0),
+              "Fy(eta)": ("eta", 5e-3, (0.0, 1.0, 0.0), 0.0),
+              "Fy(phi)": ("phi", 2.0, (0.0, 0.0, 1.0), 0.0),
+              "Fy(phi), eta = 1e-3": ("phi", 2.0, (0.0, 0.0, 1.0), 1e-3)}
+    out = {}
+    for name, (var, top, (kx, ky, kp), eta0) in sweeps.items():
+        x = np.linspace(0.0, top, n)
+        xi, eta, phi = kx * x, ky * x + eta0, kp * x
+        res = {"x": x, "exact": np.array([exact(a, a, *q, N, mu, G, nu) for q in
+                                          zip(xi, eta, phi, strict=True)])}
+        for bound in ("parabolic", "elliptic"):
+            res[bound] = np.column_stack(fastsim(a, a, xi, eta, phi, N, mu, G, *cij,
+                                                 bound=bound))
+        others = [v for v in ("xi", "eta", "phi") if v != var]
+        pick = np.ones(ex["a"].size, dtype=bool)
+        for v in others:
+            pick &= np.isclose(ex[v], eta0 if v == "eta" else 0.0, atol=1e-12)
+        pick &= ex[var] >= (0.0 if eta0 == 0.0 else -1.0)
+        if eta0 == 0.0:
+            pick &= (ex[var] > 0.0) | ((ex["xi"] == 0) & (ex["eta"] == 0) & (ex["phi"] == 0))
+        order = np.argsort(ex[var][pick])
+        res["contact_x"] = ex[var][pick][order]
+        res["contact"] = np.column_stack([ex[k][pick][order] for k in ("Fx", "Fy", "Mz")])
+        out[name] = res
+    return out
+
+
+def plot_theory_comparison(sweeps: dict, path: str | os.PathLike) -> Figure:
+    """FASTSIM (parabolic and elliptic bound) against Kalker's exact theory and CONTACT's
+    points (`theory_sweeps`): −Fx(ξ), −Fy(η), −Fy(φ) with and without η, and Mz(φ).
+    Returns the saved figure."""
+    fig = Figure(figsize=(13.0, 7.0))
+    axs = fig.subplots(2, 3).ravel()
+    panels = (("Fx(xi)", 0, 1e3, "ξ (‰)", "−Fx (kN)", -1e-3),
+              ("Fy(eta)", 1, 1e3, "η (‰)", "−Fy (kN)", -1e-3),
+              ("Fy(phi)", 1, 1.0, "φ (1/m), ξ = η = 0", "−Fy (kN)", -1e-3),
+              ("Fy(phi), eta = 1e-3", 1, 1.0, "φ (1/m), η = 1 ‰", "−Fy (kN)", -1e-3),
+              ("Fy(phi)", 2, 1.0, "φ (1/m), ξ = η = 0", "Mz (N m)", 1.0),
+              ("Fy(phi), eta = 1e-3", 2, 1.0, "φ (1/m), η = 1 ‰", "Mz (N m)", 1.0))
+    styles = {"exact": ("k", "-", "exact theory (this project)"),
+              "parabolic": ("C0", "--", "FASTSIM, parabolic bound (default)"),
+              "elliptic": ("C1", ":", "FASTSIM, elliptic bound")}
+    for ax, (name, col, kx, xl, yl, ky) in zip(axs, panels, strict=True):
+        sw = sweeps[name]
+        for key, (color, ls, label) in styles.items():
+            ax.plot(kx * sw["x"], ky * sw[key][:, col], color=color, ls=ls, lw=1.4,
+                    label=label, gid=key)
+        ax.plot(kx * sw["contact_x"], ky * sw["contact"][:, col], "o", color="C3", ms=4,
+                mfc="none", label="CONTACT 25.2, exact", gid="contact")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=8, loc="lower right")
+    fig.suptitle("Creep forces of a circular contact (a = b = 6.23 mm, N = 80 kN, μ = 0.3, "
+                 "ν = 0.28): FASTSIM against Kalker's exact theory", fontsize=10)
     fig.tight_layout()
     _save(fig, path)
     return fig
