@@ -241,6 +241,23 @@ def _rail_origin(p: str, spl: BSpline, y_lo: float, y_hi: float, how: str
     return 0.5 * (sides[0] + sides[1]), z_c
 
 
+class SplineCurve:
+    """The curve of a point-file profile: its smoothing spline as ``curve(y, nu)``.
+
+    A module-level class, not a closure, so that a `Profile` pickles: a build with more than one
+    worker sends the profiles to the worker processes (a lambda here once broke every point-file
+    build on a multi-core machine).
+    """
+
+    __slots__ = ("spline",)
+
+    def __init__(self, spline: BSpline):
+        self.spline = spline
+
+    def __call__(self, y: np.ndarray, nu: int = 0) -> np.ndarray:
+        return self.spline(y, nu)
+
+
 def _file_profile(path: Path, name: str, kind: str | None, fmt: str | None,
                   opts: dict) -> Profile:
     p = os.fspath(path)
@@ -296,7 +313,7 @@ def _file_profile(path: Path, name: str, kind: str | None, fmt: str | None,
                    y_max=float(y[-1]), y_flange_back=y_fb,
                    breakpoints=np.unique(spl.t[spl.k:-spl.k]),
                    fit_residual=float(np.sqrt(np.mean(resid**2))),
-                   _curve=lambda yy, nu, s=spl: s(yy, nu))
+                   _curve=SplineCurve(spl))
 
 
 def _analytic_profile(path: Path, name: str | None, kind: str | None) -> Profile:
