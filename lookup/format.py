@@ -12,12 +12,22 @@ Integrity: the root attribute `manifest` maps every array path to its shape, dty
 SHA-256 of its little-endian C-order bytes (`array_sha256`). zarr reads a lost chunk back as the
 fill value without complaint, so the manifest is what makes a lost or altered chunk detectable.
 The root attribute `complete` is written last, after the manifest.
+
+The root attributes are in the check too: `attributes_sha256` is the SHA-256 of the canonical
+JSON of every other root attribute but `complete` (`attributes_sha256`, the manifest included),
+so an edited shear modulus, creep scale, gauge or profile hash is refused at open like an
+altered chunk; `build_identity` is the SHA-256 of the configuration attributes
+(`IDENTITY_ATTRS`, `config_identity`), checked at open as well. Before any data is read, the
+declared shape, dtype and chunking of every array are compared with the manifest and the
+format's expectations (`check_declared`): a crafted table cannot make the open allocate more
+than its arrays' declared size, nor decode millions of chunks.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -47,8 +57,28 @@ REQUIRED_ATTRS: tuple[str, ...] = (
     "units",
     "creep_scale",
     "manifest",
+    "build_identity",
+    "attributes_sha256",
     "complete",
 )
+
+#: The configuration attributes (`tablegen.table.build.BuildConfig.describe`) whose canonical
+#: JSON `build_identity` hashes (``grids`` without the ``nslots`` the assembly adds).
+IDENTITY_ATTRS: tuple[str, ...] = (
+    "wheel", "rail", "wheel_sha256", "rail_sha256", "placement", "material", "grids", "fastsim",
+    "max_contacts",
+)
+#: Root attributes outside `attributes_sha256` (the marker written after it, and itself).
+UNHASHED_ATTRS: tuple[str, ...] = ("complete", "attributes_sha256")
+#: Largest root-attribute document read (bytes): a table's is about 10 kB.
+MAX_ATTRS_BYTES = 16 * 2**20
+#: Largest node count of a table axis (as tablegen's grids).
+MAX_AXIS_NODES = 1_000_000
+#: An array cut into more than `MANY_CHUNKS` chunks must hold `MIN_CHUNK_ELEMENTS` per chunk on
+#: average (the writer's chunks hold 64 at the very least): a crafted chunking of one element
+#: per chunk of a large array would take hours to decode.
+MANY_CHUNKS = 4096
+MIN_CHUNK_ELEMENTS = 64
 
 
 class TableError(ValueError):
@@ -206,7 +236,7 @@ def decode_hdf5_attrs(raw: Mapping[str, Any], where: str) -> dict[str, Any]:
         text = value.decode() if isinstance(value, bytes) else value
         try:
             out[key] = json.loads(text)
-        except (TypeError, json.JSONDecodeError) as exc:
+        except (TypeError, UnicodeDecodeError, RecursionError, json.JSONDecodeError) as exc:
             raise TableError(f"{where}: root attribute {key!r} is not JSON text: {exc}") from None
     return out
 
@@ -217,16 +247,26 @@ def read_root_attrs(path: str | os.PathLike) -> dict[str, Any]:
     if storage_format(path) == "zarr":
         meta = Path(path) / "zarr.json"
         try:
+            if meta.stat().st_size > MAX_ATTRS_BYTES:
+                raise TableError(f"{meta}: group metadata of {meta.stat().st_size} bytes, more "
+                                 f"than a table's ({MAX_ATTRS_BYTES} at most)")
             doc = json.loads(meta.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
             raise TableError(f"{meta}: unreadable group metadata: {exc}") from None
-        return dict(doc.get("attributes", {}))
+        attrs = doc.get("attributes", {}) if isinstance(doc, dict) else None
+        if not isinstance(attrs, dict):
+            raise TableError(f"{meta}: group metadata without an attribute mapping")
+        return dict(attrs)
     import h5py
 
     try:
         with h5py.File(path, "r") as fh:
+            size = sum(fh.attrs.get_id(k).get_storage_size() for k in fh.attrs)
+            if size > MAX_ATTRS_BYTES:
+                raise TableError(f"{where}: root attributes of {size} bytes, more than a "
+                                 f"table's ({MAX_ATTRS_BYTES} at most)")
             return decode_hdf5_attrs(dict(fh.attrs), where)
-    except OSError as exc:
+    except (OSError, RecursionError) as exc:
         raise TableError(f"{where}: unreadable HDF5 file: {exc}") from None
 
 
@@ -251,10 +291,67 @@ def manifest_entry(values: np.ndarray) -> dict[str, Any]:
     return {"shape": list(arr.shape), "dtype": arr.dtype.name, "sha256": array_sha256(arr)}
 
 
-def check_root_attrs(attrs: Mapping[str, Any], where: str) -> None:
+def canonical_json(value: Any) -> bytes:
+    """The canonical JSON bytes of an attribute value (sorted keys, no spaces, ASCII)."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=True).encode()
+
+
+def attributes_sha256(attrs: Mapping[str, Any]) -> str:
+    """SHA-256 (hex) of the canonical JSON of the root attributes but `UNHASHED_ATTRS`."""
+    return hashlib.sha256(canonical_json(
+        {k: v for k, v in attrs.items() if k not in UNHASHED_ATTRS})).hexdigest()
+
+
+def config_identity(description: Mapping[str, Any]) -> str:
+    """SHA-256 (hex) of a build configuration's description (`IDENTITY_ATTRS`): the
+    ``build_identity`` of its table, and what a resumed build must match."""
+    return hashlib.sha256(json.dumps(dict(description), sort_keys=True).encode()).hexdigest()
+
+
+def identity_of_attrs(attrs: Mapping[str, Any]) -> str:
+    """`config_identity` recomputed from a table's root attributes."""
+    d = {k: attrs.get(k) for k in IDENTITY_ATTRS}
+    if isinstance(d["grids"], Mapping):
+        d["grids"] = {k: v for k, v in d["grids"].items() if k != "nslots"}
+    return config_identity(d)
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_attr_types(attrs: Mapping[str, Any], where: str) -> None:
+    """Refuse root attributes of the wrong JSON type (each named) before anything uses them."""
+    kinds = {"wheel": str, "rail": str, "wheel_sha256": str, "rail_sha256": str,
+             "tablegen_version": str, "created": str, "sign_convention": str,
+             "build_identity": str, "attributes_sha256": str, "placement": Mapping,
+             "material": Mapping, "grids": Mapping, "fastsim": Mapping, "units": Mapping,
+             "manifest": Mapping}
+    for key, kind in kinds.items():
+        if not isinstance(attrs[key], kind):
+            what = "a mapping" if kind is Mapping else "text"
+            raise TableError(f"{where}: root attribute {key!r} must be {what}, got "
+                             f"{type(attrs[key]).__name__}")
+    for key in ("placement", "material"):
+        bad = [k for k, v in attrs[key].items() if not _number(v)]
+        if bad:
+            raise TableError(f"{where}: root attribute {key!r}: {bad[0]!r} = "
+                             f"{attrs[key][bad[0]]!r} is not a finite number")
+    for name, entry in attrs["manifest"].items():
+        ok = (isinstance(entry, Mapping) and isinstance(entry.get("shape"), list)
+              and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0
+                      for n in entry["shape"])
+              and isinstance(entry.get("dtype"), str) and isinstance(entry.get("sha256"), str))
+        if not ok:
+            raise TableError(f"{where}: manifest entry {name!r} is not {{shape: [int...], "
+                             f"dtype: str, sha256: str}}: {str(entry)[:120]}")
+
+
+def check_root_attrs(attrs: Mapping[str, Any], where: str, verify: bool = True) -> None:
     """Refuse a table whose root attributes are not those of a complete table of this version.
 
-    ``where`` names the table (its path) in the message.
+    ``where`` names the table (its path) in the message. With ``verify``, the attributes must
+    match their checksum (`attributes_sha256`) and the configuration its ``build_identity``.
     """
     if attrs.get("format") != FORMAT_NAME:
         raise TableError(
@@ -275,17 +372,24 @@ def check_root_attrs(attrs: Mapping[str, Any], where: str) -> None:
     missing = [k for k in REQUIRED_ATTRS if k not in attrs]
     if missing:
         raise TableError(f"{where}: root attributes missing: {', '.join(missing)}")
+    _check_attr_types(attrs, where)
+    if verify and attributes_sha256(attrs) != attrs["attributes_sha256"]:
+        raise TableError(f"{where}: the root attributes do not match their checksum "
+                         "(attributes_sha256): edited or corrupted metadata; rebuild the table")
+    if verify and identity_of_attrs(attrs) != attrs["build_identity"]:
+        raise TableError(f"{where}: the configuration attributes do not match build_identity "
+                         "(edited metadata); rebuild the table")
     manifest = attrs["manifest"]
-    if not isinstance(manifest, Mapping):
-        raise TableError(f"{where}: attribute manifest is not a mapping")
     absent = [name for name in RUNTIME_ARRAYS if name not in manifest]
     if absent:
         raise TableError(f"{where}: arrays the runtime needs are not in the manifest: {absent}")
     material = attrs["material"]
     if not isinstance(material, Mapping) or "G" not in material:
         raise TableError(f"{where}: attribute material lacks the shear modulus G")
+    if not _number(material["G"]) or not material["G"] > 0:
+        raise TableError(f"{where}: material G = {material['G']!r} Pa must be a positive number")
     scale = attrs[CREEP_SCALE_ATTR]
-    if not isinstance(scale, int | float) or not scale > 0:
+    if not _number(scale) or not scale > 0:
         raise TableError(f"{where}: root attribute {CREEP_SCALE_ATTR}={scale!r} must be > 0")
 
 
@@ -305,3 +409,105 @@ def check_array(name: str, values: np.ndarray, entry: Mapping[str, Any], where: 
             f"{where}: array {name!r} does not match its manifest checksum "
             "(a lost or corrupted chunk); rebuild the table"
         )
+
+
+#: Every array of the format by path: its spec (dims, dtype).
+ARRAY_SPECS: dict[str, ArraySpec] = {
+    **{pose_path(n): s for n, s in POSE_COORDS.items()},
+    **{pose_path(n): s for n, s in POSE_FIELDS.items()},
+    **{pose_path(n): s for n, s in OPTIONAL_POSE_FIELDS.items()},
+    pose_path("valid"): POSE_VALID,
+    pose_path("dz"): POSE_DZ,
+    **{creep_path(n): s for n, s in CREEP_COORDS.items()},
+    creep_path("F"): CREEP_F,
+    kalker_path("log_ab"): KALKER_COORD,
+    **{kalker_path(n): s for n, s in KALKER_ARRAYS.items()},
+    **{wheelset_path(n): s for n, s in WHEELSET_ARRAYS.items()},
+}
+
+
+@dataclass(frozen=True)
+class Declared:
+    """What a store declares of an array before any of its data is read."""
+
+    shape: tuple[int, ...]
+    dtype: str
+    chunks: tuple[int, ...]
+
+
+def check_declared(declared: Mapping[str, Declared], manifest: Mapping[str, Any], where: str,
+                   max_slots: int, available_bytes: int | None = None) -> None:
+    """Refuse a table whose declared array metadata is not the format's, before reading data.
+
+    Each array must declare the manifest's shape and dtype, the format's dtype and number of
+    dimensions, a chunking of 1 ... shape nodes per dimension holding `MIN_CHUNK_ELEMENTS` on
+    average; the axes at most `MAX_AXIS_NODES` nodes, the dimensions named alike the same
+    length (the pose fields (ty, roll, yaw, slot) with at most ``max_slots`` slots, creep/F
+    its four axes and 3 components); the whole at most ``available_bytes`` / 2 (the open
+    holds a packed copy besides). A crafted table is refused in milliseconds, not after hours
+    of decoding or an exhausted memory.
+    """
+    lengths: dict[str, tuple[int, str]] = {}  # dimension name -> (length, array that set it)
+    total = 0
+    for name in sorted(declared):
+        d = declared[name]
+        entry = manifest[name]
+        if list(d.shape) != list(entry["shape"]) or d.dtype != entry["dtype"]:
+            raise TableError(f"{where}: array {name!r} declares shape {d.shape} dtype {d.dtype}, "
+                             f"the manifest says {tuple(entry['shape'])} {entry['dtype']}")
+        spec = ARRAY_SPECS.get(name)
+        if spec is not None:
+            if d.dtype != np.dtype(spec.dtype).name:
+                raise TableError(f"{where}: array {name!r} has dtype {d.dtype}, the format's is "
+                                 f"{np.dtype(spec.dtype).name}")
+            if len(d.shape) != len(spec.dims):
+                raise TableError(f"{where}: array {name!r} has {len(d.shape)} dimensions, the "
+                                 f"format's {spec.dims}")
+            for dim, n in zip(spec.dims, d.shape, strict=True):
+                if dim == "component":
+                    if n != 3:
+                        raise TableError(f"{where}: array {name!r} has {n} components, not 3")
+                    continue
+                limit = max_slots if dim == "slot" else MAX_AXIS_NODES
+                least = 0 if name.startswith("wheelset/") else 1  # conicity may be empty
+                if not least <= n <= limit:
+                    raise TableError(f"{where}: array {name!r}: dimension {dim!r} of {n} nodes "
+                                     f"(the format allows {least} to {limit})")
+                key = f"{name.split('/')[0]}:{dim}"  # kalker/ has its own log_ab
+                seen = lengths.setdefault(key, (n, name))
+                if seen[0] != n:
+                    raise TableError(f"{where}: array {name!r} has {n} along {dim!r}, "
+                                     f"{seen[1]!r} has {seen[0]}")
+        try:
+            itemsize = np.dtype(d.dtype).itemsize
+        except TypeError:
+            raise TableError(f"{where}: array {name!r} has an unknown dtype {d.dtype!r}") from None
+        size = math.prod(d.shape)
+        total += size * itemsize
+        if len(d.chunks) != len(d.shape) or any(
+                not 1 <= c <= max(n, 1) for c, n in zip(d.chunks, d.shape, strict=False)
+                if n > 0):
+            raise TableError(f"{where}: array {name!r} declares chunks {d.chunks} for shape "
+                             f"{d.shape} (1 to the shape's length per dimension expected)")
+        nchunks = math.prod(-(-n // max(c, 1)) for n, c in zip(d.shape, d.chunks, strict=True))
+        if nchunks > MANY_CHUNKS and size < nchunks * MIN_CHUNK_ELEMENTS:
+            raise TableError(f"{where}: array {name!r} is cut into {nchunks} chunks of "
+                             f"{math.prod(d.chunks)} elements: not a table's chunking")
+    if available_bytes is not None and 2 * total > available_bytes:
+        raise TableError(f"{where}: the arrays declare {total / 2**30:.2f} GiB, this machine "
+                         f"has {available_bytes / 2**30:.2f} GiB available: too large to open")
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available (Linux MemAvailable; else free pages), None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        return None

@@ -60,16 +60,35 @@ class CreepResult(NamedTuple):
     outside: np.ndarray
 
 
-def _read_zarr(path: Path, names: list[str]) -> dict[str, np.ndarray]:
+def _read_zarr(path: Path, names: list[str], check) -> dict[str, np.ndarray]:
+    """Read the arrays ``names`` of a zarr table; ``check`` sees their declared metadata
+    ({name: `lookup.format.Declared`}) before any data is read."""
     import zarr
 
-    root = zarr.open_group(str(path), mode="r", use_consolidated=False)
+    try:
+        root = zarr.open_group(str(path), mode="r", use_consolidated=False)
+        arrays = {}
+        for name in names:
+            try:
+                arr = root[name]
+            except KeyError:
+                raise TableError(f"{path}: array {name!r} listed in the manifest is missing"
+                                 ) from None
+            if not isinstance(arr, zarr.Array):
+                raise TableError(f"{path}: {name!r} listed in the manifest is not an array")
+            arrays[name] = arr
+        check({name: fmt.Declared(tuple(int(n) for n in a.shape), np.dtype(a.dtype).name,
+                                  tuple(int(c) for c in a.chunks))
+               for name, a in arrays.items()})
+    except TableError:
+        raise
+    except Exception as exc:  # malformed array metadata surfaces as an error of any type
+        raise TableError(f"{path}: unreadable array metadata: {type(exc).__name__}: {exc}"
+                         ) from None
     out = {}
-    for name in names:
+    for name, arr in arrays.items():
         try:
-            out[name] = np.asarray(root[name][...])
-        except KeyError:
-            raise TableError(f"{path}: array {name!r} listed in the manifest is missing") from None
+            out[name] = np.asarray(arr[...])
         except Exception as exc:  # a damaged chunk surfaces as a codec error of any type
             raise TableError(
                 f"{path}: array {name!r} cannot be read (a corrupted chunk?): "
@@ -78,17 +97,35 @@ def _read_zarr(path: Path, names: list[str]) -> dict[str, np.ndarray]:
     return out
 
 
-def _read_hdf5(path: Path, names: list[str]) -> dict[str, np.ndarray]:
+def _read_hdf5(path: Path, names: list[str], check) -> dict[str, np.ndarray]:
+    """As `_read_zarr`, for an HDF5 table."""
     import h5py
 
     out = {}
-    with h5py.File(path, "r") as fh:
+    try:
+        fh = h5py.File(path, "r")
+    except OSError as exc:
+        raise TableError(f"{path}: unreadable HDF5 file: {exc}") from None
+    with fh:
+        arrays = {}
         for name in names:
-            if name not in fh:
+            obj = fh.get(name)
+            if obj is None:
                 raise TableError(f"{path}: array {name!r} listed in the manifest is missing")
+            if not isinstance(obj, h5py.Dataset):
+                raise TableError(f"{path}: {name!r} listed in the manifest is not an array")
+            arrays[name] = obj
+        try:
+            declared = {name: fmt.Declared(tuple(int(n) for n in a.shape), a.dtype.name,
+                                           tuple(int(c) for c in (a.chunks or a.shape)))
+                        for name, a in arrays.items()}
+        except (TypeError, ValueError, OSError) as exc:
+            raise TableError(f"{path}: unreadable array metadata: {exc}") from None
+        check(declared)
+        for name, arr in arrays.items():
             try:
-                out[name] = np.asarray(fh[name][...])
-            except OSError as exc:
+                out[name] = np.asarray(arr[...])
+            except (OSError, ValueError, TypeError) as exc:
                 raise TableError(f"{path}: array {name!r} cannot be read: {exc}") from None
     return out
 
@@ -133,14 +170,28 @@ class Table:
     def __init__(self, path: str | os.PathLike, verify: bool = True):
         self.path = Path(path)
         where = str(self.path)
+        try:
+            self._open(where, verify)
+        except TableError:
+            raise
+        except (TypeError, ValueError, KeyError, IndexError, AttributeError,
+                OverflowError) as exc:  # a malformed table the checks above did not foresee
+            raise TableError(f"{where}: malformed table ({type(exc).__name__}: {exc})") from None
+
+    def _open(self, where: str, verify: bool) -> None:
         self.storage = fmt.storage_format(self.path)
         attrs = fmt.read_root_attrs(self.path)
-        fmt.check_root_attrs(attrs, where)
+        fmt.check_root_attrs(attrs, where, verify=verify)
         self.attrs: dict[str, Any] = attrs
         manifest = attrs["manifest"]
         names = sorted(manifest)
         reader = _read_zarr if self.storage == "zarr" else _read_hdf5
-        arrays = reader(self.path, names)
+
+        def check(declared: dict[str, fmt.Declared]) -> None:
+            fmt.check_declared(declared, manifest, where, layout.MAX_SLOTS,
+                               fmt.available_memory())
+
+        arrays = reader(self.path, names, check)
         for name in names:
             entry = manifest[name]
             if verify:

@@ -101,7 +101,15 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
         out = Path("tables") / f"{w.name}_{r.name}{ext}"
     try:
         check_output(Path(out), resume, force)
-    except NothingToResume as exc:  # `make demo` run twice: done, not an error
+    except NothingToResume as exc:  # `make demo` run twice: done, not an error...
+        from tablegen.table.build import BuildConfig
+
+        config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
+                             creep=QUICK_CREEP if quick else DEFAULT_CREEP)
+        try:  # ...if the table is this configuration's (else a BuildError naming what differs)
+            check_output(Path(out), resume, force, config.describe())
+        except NothingToResume:
+            pass
         click.echo(str(exc))
         return
 

@@ -31,7 +31,14 @@ from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_ba
 from tablegen.mechanics.kalker import coefficient_table
 from tablegen.profiles import Profile
 from tablegen.table.grid import CreepGrid, GridError, PoseGrid
-from tablegen.table.output import BuildError, check_output, work_dir
+from tablegen.table.output import (
+    BuildError,
+    OutputLock,
+    check_output,
+    creep_cache_entry,
+    read_creep_cache,
+    work_dir,
+)
 from tablegen.table.slots import assign_slots, scatter_to_slots
 from tablegen.table.writer import TableWriter
 
@@ -82,7 +89,8 @@ class BuildConfig:
         }
 
     def identity(self) -> str:
-        return hashlib.sha256(json.dumps(self.describe(), sort_keys=True).encode()).hexdigest()
+        """`lookup.format.config_identity` of `describe` (the table's ``build_identity``)."""
+        return fmt.config_identity(self.describe())
 
 
 @dataclass
@@ -232,9 +240,17 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", w
     out = Path(out)
     work = work_dir(out)
     ident = config.identity()
-    check_output(out, resume, force)
-    _check_resources(config, out)
+    check_output(out, resume, force, config.describe())
+    _check_resources(config, out)  # creates out's folder
+    with OutputLock(out):  # the whole life of the build: no other build mixes its results in
+        check_output(out, resume, force, config.describe())  # as it is now, under the lock
+        return _build_locked(config, out, work, ident, fmt_name, workers, scheduler, resume,
+                             force, progress, t0)
 
+
+def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_name: str,
+                  workers: int, scheduler, resume: bool, force: bool, progress: bool,
+                  t0: float) -> BuildSummary:
     if not resume:
         shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True, exist_ok=True)
@@ -299,11 +315,8 @@ def creep_cache_path(config: BuildConfig, folder: Path) -> Path:
 
 def _restore_creep(cache: Path, config: BuildConfig, work: Path) -> None:
     """Seed the work folder's creep tasks from the cache, if it holds this creep table."""
-    if not cache.exists():
-        return
-    with np.load(cache) as z:
-        F = z["F"]
-    if F.shape[0] != config.creep.n_ab:
+    F = read_creep_cache(cache, cache.stem, (config.creep.n_ab,))
+    if F is None:
         return
     for i in range(F.shape[0]):
         if not (work / f"creep_{i:04d}.npz").exists():
@@ -315,7 +328,7 @@ def _store_creep(cache: Path, config: BuildConfig, work: Path) -> None:
         return
     cache.parent.mkdir(parents=True, exist_ok=True)
     F = np.stack([np.load(work / f"creep_{i:04d}.npz")["F"] for i in range(config.creep.n_ab)])
-    _save_atomic(cache, {"F": F})
+    _save_atomic(cache, creep_cache_entry(F, cache.stem))
 
 
 def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:

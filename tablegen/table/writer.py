@@ -33,7 +33,9 @@ from lookup.format import (
     FORMAT_VERSION,
     REQUIRED_ATTRS,
     TableError,
+    attributes_sha256,
     decode_hdf5_attrs,
+    identity_of_attrs,
     manifest_entry,
 )
 from tablegen import __version__
@@ -41,7 +43,9 @@ from tablegen.table.output import check_output
 
 FORMATS = ("zarr", "hdf5")
 #: Root attributes only the writer sets.
-_RESERVED = ("format", "format_version", "manifest", "complete", "units")
+_RESERVED = ("format", "format_version", "manifest", "complete", "units", "attributes_sha256")
+#: Root attributes the writer derives when the caller does not give them.
+_DERIVED = ("build_identity",)
 
 
 def _json_default(value: Any) -> Any:
@@ -280,22 +284,33 @@ class TableWriter:
 
     # -- completion ----------------------------------------------------------------------------
     def finalize(self) -> None:
-        """Write the manifest and units of every stored array, then ``complete = True`` last.
+        """Write the manifest and units of every stored array and the attributes' checksum,
+        then ``complete = True`` last.
 
-        The checksums are computed from the data read back from storage, so they certify what
-        is on disk. Refuses (TableError) when root attributes the format requires are missing.
+        The checksums are computed from the data and the attributes read back from storage, so
+        they certify what is on disk. ``build_identity`` is derived from the configuration
+        attributes when the caller did not set it, and must match them when it did. Refuses
+        (TableError) when root attributes the format requires are missing.
         """
         attrs = self._backend.get_attrs()
-        missing = [k for k in REQUIRED_ATTRS if k not in attrs and k not in _RESERVED]
+        missing = [k for k in REQUIRED_ATTRS
+                   if k not in attrs and k not in _RESERVED and k not in _DERIVED]
         if missing:
             raise TableError(f"{self.path}: cannot finalize, root attributes missing: {missing}")
+        identity = identity_of_attrs(attrs)
+        if attrs.get("build_identity", identity) != identity:
+            raise TableError(f"{self.path}: cannot finalize, build_identity does not match the "
+                             "configuration attributes as stored")
         manifest: dict[str, Any] = {}
         units: dict[str, str] = {}
         for name in self._backend.names():
             arr = self._backend.get(name)
             manifest[name] = manifest_entry(np.asarray(arr[...]))
             units[name] = str(arr.attrs.get("units", ""))
-        self._backend.set_attrs({"manifest": manifest, "units": units})
+        self._backend.set_attrs({"manifest": manifest, "units": units,
+                                 "build_identity": identity})
+        self._backend.flush()
+        self._backend.set_attrs({"attributes_sha256": attributes_sha256(self._backend.get_attrs())})
         self._backend.flush()
         self._backend.set_attrs({"complete": True})
         self.close()
