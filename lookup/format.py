@@ -226,6 +226,9 @@ def storage_format(path: str | os.PathLike) -> str:
             if fh.read(8) == b"\x89HDF\r\n\x1a\n":
                 return "hdf5"
         raise TableError(f"{p}: neither a zarr v3 directory nor an HDF5 file")
+    if p.exists():
+        raise TableError(f"{p}: not a regular file or directory (a device, a socket?), so not a "
+                         "table")
     raise TableError(f"{p}: no such table")
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from tablegen.cli.paths import SafePath
 from tablegen.table.grid import (
     DEFAULT_CREEP,
     DEFAULT_POSE,
@@ -58,7 +59,7 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
 @click.command("build")
 @click.argument("wheel")
 @click.argument("rail")
-@click.option("--out", type=click.Path(path_type=Path), default=None,
+@click.option("--out", type=SafePath(path_type=Path), default=None,
               help="output table [default: tables/WHEEL_RAIL.zarr or .h5]")
 @click.option("--format", "fmt_name", type=click.Choice(["zarr", "hdf5"]), default="zarr",
               show_default=True, help="table container")

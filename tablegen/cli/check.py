@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from tablegen.cli.paths import SafePath
+
 
 def _open(path: Path):
     from lookup import TableError, open_table
@@ -18,7 +20,21 @@ def _open(path: Path):
         raise click.ClickException(f"cannot open table {path}: {exc}") from None
 
 
-_TABLE = click.argument("table", type=click.Path(exists=True, path_type=Path))
+def _writable(path: Path | None, option: str, folder: bool = False) -> None:
+    """Refuse an output path that cannot be written (a file where a folder is needed, a
+    read-only folder, a name too long) before any work is done: one-line message."""
+    if path is None:
+        return
+    from tablegen.table.output import check_writable
+
+    if folder and path.exists() and not path.is_dir():
+        raise click.ClickException(f"cannot write {option} {path}: it is a file, not a folder")
+    check_writable(path / "figure.png" if folder else path, option)  # BuildError: a message
+    if not folder and path.is_dir():
+        raise click.ClickException(f"cannot write {option} {path}: it is a folder")
+
+
+_TABLE = click.argument("table", type=SafePath(exists=True, path_type=Path))
 
 
 @click.command("check")
@@ -31,9 +47,9 @@ _TABLE = click.argument("table", type=click.Path(exists=True, path_type=Path))
 @click.option("--seed", type=int, default=0, show_default=True, help="random seed")
 @click.option("--at-nodes", is_flag=True,
               help="sample grid nodes instead (self-consistency of the build: pose errors 0)")
-@click.option("--json", "json_path", type=click.Path(path_type=Path), default=None,
+@click.option("--json", "json_path", type=SafePath(path_type=Path), default=None,
               help="write the result (schema: tablegen.check) to this file")
-@click.option("--plot", "plot_dir", type=click.Path(path_type=Path), default=None,
+@click.option("--plot", "plot_dir", type=SafePath(path_type=Path), default=None,
               help="write the table's figures (as `tablegen plot`) and the check's error maps "
                    "(PNG) into this folder")
 @click.option("--max-error", type=click.FloatRange(0, 100, min_open=True), default=None,
@@ -47,6 +63,8 @@ def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path,
     Errors are in % of mu N (creep forces), mm / mrad (geometry). The direct FASTSIM runs at
     the table's own discretisation, so the numbers are interpolation errors of the table.
     """
+    _writable(json_path, "--json")
+    _writable(plot_dir, "--plot", folder=True)
     from tablegen.check import check_table, failures, report, write_json
 
     t = _open(table)
@@ -71,10 +89,10 @@ def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path,
 
 
 @click.command("bench")
-@click.argument("table", type=click.Path(path_type=Path), required=False)
+@click.argument("table", type=SafePath(path_type=Path), required=False)
 @click.option("--queries", type=click.IntRange(1000, 10_000_000), default=200_000,
               show_default=True, help="random queries per batched measurement")
-@click.option("--json", "json_path", type=click.Path(path_type=Path), default=None,
+@click.option("--json", "json_path", type=SafePath(path_type=Path), default=None,
               help="write the measurements (seconds per operation) to this file")
 def bench_command(table, queries, json_path):
     """Speed of TABLE's lookup vs direct FASTSIM and scipy RGI, build cost, memory.
@@ -82,6 +100,7 @@ def bench_command(table, queries, json_path):
     Without TABLE (or if it does not exist) a --quick S1002/UIC60 table is built in a
     temporary folder first.
     """
+    _writable(json_path, "--json")
     from tablegen.bench import bench_table, format_bench
 
     with tempfile.TemporaryDirectory(prefix="tablegen-bench-") as tmp:
@@ -110,13 +129,14 @@ def _quick_table(tmp: Path, wanted: Path | None) -> Path:
 
 @click.command("plot")
 @_TABLE
-@click.option("--out", "out_dir", type=click.Path(path_type=Path), required=True,
+@click.option("--out", "out_dir", type=SafePath(path_type=Path), required=True,
               help="folder for the PNG figures")
-@click.option("--check", "check_json", type=click.Path(exists=True, path_type=Path),
+@click.option("--check", "check_json", type=SafePath(exists=True, path_type=Path),
               default=None, help="a `tablegen check --json` result: also plot its error maps")
 def plot_command(table, out_dir, check_json):
     """PNG figures of TABLE: contact angle with jumps, Δr and conicity, contact points on the
     profiles, creep saturation curves (and error maps with --check)."""
+    _writable(out_dir, "--out", folder=True)
     from tablegen.plots import plot_check_errors, plot_table
 
     t = _open(table)

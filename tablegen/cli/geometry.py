@@ -13,6 +13,7 @@ import click
 import numpy as np
 
 from tablegen.cli.build import make_placement, placement_options
+from tablegen.cli.paths import SafePath
 from tablegen.units import MM
 
 __all__ = ["geometry_command"]
@@ -76,14 +77,14 @@ def _fmt_mm(v: float | None) -> str:
 @click.option(
     "--plot",
     "plot_path",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=SafePath(dir_okay=False, path_type=Path),
     default=None,
     help="write the contact angle function (chapter Fig. 4.17) as PNG",
 )
 @click.option(
     "--csv",
     "csv_path",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=SafePath(dir_okay=False, path_type=Path),
     default=None,
     help="write the functions over y as CSV (mm, rad, mrad columns)",
 )

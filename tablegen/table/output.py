@@ -60,6 +60,7 @@ def check_output(out: Path, resume: bool, force: bool,
     ``out`` must be a writable folder (`BuildError`).
     """
     out = Path(out)
+    check_writable(out)  # first: a path too long or with a NUL cannot even be looked at
     if resume and force:
         raise BuildError("--resume and --force contradict each other: --resume finishes an "
                          "interrupted build of the same configuration, --force starts over; "
@@ -80,7 +81,6 @@ def check_output(out: Path, resume: bool, force: bool,
     if resume and out.exists() and is_complete(out) and not work_dir(out).exists():
         raise NothingToResume(f"{out} is already complete: nothing to resume (use --force to "
                               "rebuild)")
-    check_writable(out)
 
 
 def check_writable(out: Path, what: str = "") -> None:
