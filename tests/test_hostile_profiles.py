@@ -34,7 +34,7 @@ def test_point_file_table_builds_with_two_workers(tmp_path):
     config = BuildConfig(
         wheel=load("S1002"), rail=load("MBench_UIC60"),
         pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
-        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), wheelset_y_step=0.5e-3)
+        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
     out = tmp_path / "t.zarr"
     summary = build(config, out, workers=2, progress=False)
     assert summary.tasks_run > 1

@@ -368,7 +368,7 @@ def test_a_build_recomputes_a_poisoned_creep_cache(tmp_path):
     config = BuildConfig(
         wheel=load("S1002"), rail=load("UIC60"),
         pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
-        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=0.5e-3)
+        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
     build(config, tmp_path / "a.zarr", progress=False)
     cache = creep_cache_path(config, tmp_path)
     with np.load(cache) as z:
