@@ -21,6 +21,7 @@ ignored.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -31,13 +32,28 @@ from scipy.interpolate import BSpline, UnivariateSpline
 from tablegen.errors import TablegenError
 
 __all__ = ["ProfileError", "ProfileFileError", "PointData", "read_points", "check_points",
-           "fit_spline", "MIN_POINTS", "DEFAULT_SIGMA"]
+           "check_plausible", "fit_spline", "MIN_POINTS", "DEFAULT_SIGMA", "WIDTH_RANGE",
+           "MAX_HEIGHT"]
 
 MIN_POINTS = 12
 """Fewest points accepted from a file (a quintic smoothing spline needs more than 6)."""
 
 DEFAULT_SIGMA = 5e-6
 """Default smoothing of point files: the measurement noise, normal to the surface (m)."""
+
+
+WIDTH_RANGE = (0.020, 0.400)
+"""Lateral extent (m) a wheel or rail profile may span: the library's span 72 (rail heads) to
+135 mm (wheels); outside this range the file is in another unit or not a profile."""
+
+MAX_HEIGHT = 0.150
+"""Height span (m) a profile z(y) may have: a wheel's flange is about 30 mm high, a rail head's
+faces reach about 40 mm below the crown."""
+
+_TYPICAL_WIDTH = {"wheel": 0.135, "rail": 0.072, None: 0.100}
+#: (ratio of the extent to a typical one, the unit that ratio suggests the file is in)
+_UNIT_HINTS = ((1000.0, "micrometres"), (1e-3, "metres"), (1e-1, "centimetres"),
+               (1 / 25.4, "inches"))
 
 
 class ProfileError(TablegenError, ValueError):
@@ -123,6 +139,9 @@ def _read_simpack(path: str, text: str) -> PointData:
                 except ValueError:
                     raise ProfileFileError(f"{path}, line {lineno}: {key} = {val!r} is not a "
                                            "number") from None
+                if not math.isfinite(keys[key][0]):
+                    raise ProfileFileError(f"{path}, line {lineno}: {key} = {val!r} is not a "
+                                           "finite number")
     if not seen_end:
         raise ProfileFileError(f"{path}: no point.begin ... point.end block")
     for key, ok in _SIMPACK_REFUSE_UNLESS.items():
@@ -175,6 +194,49 @@ def read_points(path: str | os.PathLike, fmt: str | None = None) -> PointData:
     if fmt == "xyz":
         return _read_xyz(p, text)
     raise ProfileFileError(f"{p}: unknown profile file format {fmt!r} (simpack or xyz)")
+
+
+def check_plausible(path: str, y: np.ndarray, z: np.ndarray, line: np.ndarray | None,
+                    kind: str | None, simpack: bool = False) -> None:
+    """Refuse points (m) that cannot be a wheel or rail profile, naming the file, the line and
+    the likely unit error: non-finite values, a lateral extent outside `WIDTH_RANGE` (values in
+    micrometres, metres or inches taken as mm), a height span beyond `MAX_HEIGHT` (a point far
+    off the others: a typo, z = 1e308). ``simpack``: the hint names units.len.f."""
+    y, z = np.asarray(y, dtype=float), np.asarray(z, dtype=float)
+
+    def where(i: int) -> str:
+        return f"{path}, line {int(line[i])}" if line is not None and len(line) > i else path
+
+    bad = ~(np.isfinite(y) & np.isfinite(z))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ProfileFileError(f"{where(i)}: non-finite point (y, z) = ({y[i] * 1e3:g}, "
+                               f"{z[i] * 1e3:g}) mm")
+    if y.size == 0:
+        return
+    with np.errstate(over="ignore", invalid="ignore"):
+        width = float(y.max() - y.min())
+        zc = float(np.median(z))
+        far = np.abs(z - zc)
+    unit = ("the file's units.len.f (file units per metre: 1000 for mm) is wrong?" if simpack
+            else "profile files are in mm")
+    lo, hi = WIDTH_RANGE
+    if not lo <= width <= hi:
+        ratio = width / _TYPICAL_WIDTH.get(kind, _TYPICAL_WIDTH[None])
+        hint = ""
+        for factor, name in _UNIT_HINTS:
+            if ratio > 0 and abs(math.log(ratio / factor)) < math.log(2.5):
+                hint = (f" (about {factor:.4g} times a typical {kind or 'profile'}'s: values "
+                        f"in {name}?)")
+        raise ProfileFileError(
+            f"{path}: the points span {width * 1e3:.6g} mm laterally, a wheel or rail profile "
+            f"spans {lo * 1e3:g} to {hi * 1e3:g} mm{hint}; {unit}")
+    if not far.max() <= MAX_HEIGHT:
+        i = int(np.argmax(np.where(np.isfinite(far), far, np.inf)))
+        raise ProfileFileError(
+            f"{where(i)}: z = {z[i] * 1e3:.6g} mm lies {far[i] * 1e3:.6g} mm from the "
+            f"profile's median height; a wheel or rail profile spans at most "
+            f"{MAX_HEIGHT * 1e3:g} mm in height (a typo or a point of another unit?); {unit}")
 
 
 def check_points(path: str, y: np.ndarray, line: np.ndarray) -> np.ndarray:

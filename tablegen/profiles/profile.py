@@ -35,6 +35,7 @@ from tablegen.profiles.io import (
     DEFAULT_SIGMA,
     ProfileError,
     ProfileFileError,
+    check_plausible,
     check_points,
     fit_spline,
     read_points,
@@ -192,9 +193,11 @@ def _shape(y: np.ndarray, z: np.ndarray) -> str:
 
 _SHAPE_HINT = {
     "wheel": "a wheel (highest point, the flange, near the y < 0 end)",
-    "mirrored wheel": "a wheel with its flange at y > 0 (mirror y: y_scale = -1)",
+    "mirrored wheel": "a wheel with its flange at y > 0 (a mirrored file: negate its y values; "
+                      "in Python, load(..., y_scale=-1))",
     "rail": "a rail (highest point, the crown, inside the range)",
-    "unknown": "neither a wheel nor a rail in the profile frame (is z inverted? z_scale = -1)",
+    "unknown": "neither a wheel nor a rail in the profile frame (is z inverted? negate the "
+               "file's z values; in Python, load(..., z_scale=-1))",
 }
 
 
@@ -235,7 +238,9 @@ def _rail_origin(p: str, spl: BSpline, y_lo: float, y_hi: float, how: str
         if k.size == 0:
             raise ProfileError(f"{p}: the rail head does not reach {1e3 * RAIL_ORIGIN_DEPTH:g} "
                                "mm below the crown on both sides, so its centre line cannot be "
-                               "found from the faces; pass rail_origin='crown' or 'file'")
+                               "found from the faces; give a file whose head reaches that deep "
+                               "on both sides (in Python, load(..., rail_origin='crown' or "
+                               "'file') takes the origin from the crown or the file)")
         j = int(k[-1] if a == y_lo else k[0])
         sides.append(brentq(lambda u: float(spl(u)) - level, t[j], t[j + 1], xtol=1e-12))
     return 0.5 * (sides[0] + sides[1]), z_c
@@ -272,6 +277,8 @@ def _file_profile(path: Path, name: str, kind: str | None, fmt: str | None,
         lo, hi = (1e-3 * float(v) for v in opts["y_range"])
         keep = (y >= lo) & (y <= hi)
         y, z, w, line = y[keep], z[keep], w[keep], line[keep]
+    simpack = fmt == "simpack" or (fmt is None and p.lower().endswith((".prw", ".prr")))
+    check_plausible(p, y, z, line, kind or pts.kind, simpack=simpack)
     order = check_points(p, y, line)
     y, z, w, line = y[order], z[order], w[order], line[order]
     shape = _shape(y, z)
@@ -334,6 +341,18 @@ def _analytic_profile(path: Path, name: str | None, kind: str | None) -> Profile
         raise ProfileError(f"{p}: {d.get('name', name)} is a {own_kind} profile, but a {kind} "
                            "was expected")
     lo, hi = d.get("valid_range", (curve.joints[0], curve.joints[-1]))
+    try:
+        lo, hi = float(lo), float(hi)
+    except (TypeError, ValueError):
+        raise ProfileFileError(f"{p}: valid_range must be two numbers (mm), got "
+                               f"{d.get('valid_range')!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ProfileFileError(f"{p}: valid_range [{lo:g}, {hi:g}] mm is not a finite, "
+                               "increasing range")
+    check_plausible(p, 1e-3 * np.array([lo, hi]), np.zeros(2), None, own_kind)
+    ys = np.linspace(1e-3 * lo, 1e-3 * hi, 513)
+    with np.errstate(all="ignore"):
+        check_plausible(p, ys, np.asarray(curve(ys, 0), dtype=float), None, own_kind)
     fb = d.get("y_flange_back")
     return Profile(name=name or d.get("name", path.stem), kind=own_kind,
                    source=f"{d.get('source', 'analytic definition')} [{p}]",
