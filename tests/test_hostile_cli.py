@@ -120,6 +120,8 @@ def test_a_read_only_folder_is_refused_before_building(tmp_path):
     (["check", "{table}", "--plot", "{tmp}/file.txt/figs"], "--plot"),
     (["plot", "{table}", "--out", "{tmp}/file.txt"], "it is a file"),
     (["bench", "{table}", "--json", "{tmp}/file.txt/b.json"], "--json"),
+    (["geometry", "S1002", "UIC60", "--csv", "{tmp}/file.txt/g.csv"], "--csv"),
+    (["geometry", "S1002", "UIC60", "--plot", "{tmp}/file.txt/g.png"], "--plot"),
 ])
 def test_report_outputs_that_cannot_be_written_are_refused_before_the_work(
         synthetic, tmp_path, args, wanted):

@@ -96,6 +96,11 @@ def geometry_command(
 
     Lengths are in mm on the command line (gauge at 14 mm below the rail top).
     """
+    from tablegen.table.output import check_writable
+
+    for path, option in ((csv_path, "--csv"), (plot_path, "--plot")):
+        if path is not None:  # before the minutes of work, not after
+            check_writable(path, option)
     from tablegen.contact.conicity import conicity_simple
     from tablegen.contact.wheelset import wheelset_functions
     from tablegen.profiles import load
