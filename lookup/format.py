@@ -373,6 +373,10 @@ def check_root_attrs(attrs: Mapping[str, Any], where: str, verify: bool = True) 
             "Finish it with `tablegen build ... --resume`"
         )
     missing = [k for k in REQUIRED_ATTRS if k not in attrs]
+    if missing == ["attributes_sha256"]:
+        raise TableError(f"{where}: root attribute attributes_sha256 missing: a table of an "
+                         "older tablegen, whose metadata is outside the integrity check; "
+                         "rebuild it (tablegen build ... --force)")
     if missing:
         raise TableError(f"{where}: root attributes missing: {', '.join(missing)}")
     _check_attr_types(attrs, where)
