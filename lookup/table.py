@@ -69,6 +69,10 @@ def _read_zarr(path: Path, names: list[str], check) -> dict[str, np.ndarray]:
         root = zarr.open_group(str(path), mode="r", use_consolidated=False)
         arrays = {}
         for name in names:
+            meta = path.joinpath(*name.split("/"), "zarr.json")
+            if meta.is_file() and meta.stat().st_size > fmt.MAX_ATTRS_BYTES:
+                raise TableError(f"{path}: array {name!r} has {meta.stat().st_size} bytes of "
+                                 f"metadata, more than a table's ({fmt.MAX_ATTRS_BYTES} at most)")
             try:
                 arr = root[name]
             except KeyError:

@@ -411,3 +411,28 @@ def test_huge_finite_creepages_are_the_full_sliding_limit_not_nan(pristine, u):
     assert np.isfinite([got.fx, got.fy, got.mz]).all()
     np.testing.assert_allclose([got.fx, got.fy, got.mz], [want.fx, want.fy, want.mz],
                                rtol=1e-12)
+
+
+def test_huge_array_metadata_is_refused_without_reading_it(pristine, tmp_path):
+    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+    with open(path / "pose" / "gap" / "zarr.json", "r+b") as fh:
+        fh.truncate(fmt.MAX_ATTRS_BYTES + 1)  # sparse
+    _opens_refused_fast(path, "bytes of metadata")
+
+
+def test_a_creep_cache_folder_that_cannot_be_written_costs_a_warning_only(tmp_path):
+    """`.creep-cache` taken by a regular file: the build completes (the cache is an
+    optimisation), with a warning instead of a traceback after all the work."""
+    from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.grid import Axis, CreepGrid, PoseGrid
+
+    (tmp_path / ".creep-cache").write_text("not a folder")
+    config = BuildConfig(
+        wheel=load("S1002"), rail=load("UIC60"),
+        pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
+        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
+    with pytest.warns(RuntimeWarning, match="not stored"):
+        build(config, tmp_path / "t.zarr", progress=False)
+    assert open_table(tmp_path / "t.zarr").attrs["complete"] is True
+    assert (tmp_path / ".creep-cache").read_text() == "not a folder"

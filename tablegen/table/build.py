@@ -326,9 +326,14 @@ def _restore_creep(cache: Path, config: BuildConfig, work: Path) -> None:
 def _store_creep(cache: Path, config: BuildConfig, work: Path) -> None:
     if cache.exists():
         return
-    cache.parent.mkdir(parents=True, exist_ok=True)
     F = np.stack([np.load(work / f"creep_{i:04d}.npz")["F"] for i in range(config.creep.n_ab)])
-    _save_atomic(cache, creep_cache_entry(F, cache.stem))
+    try:  # the cache is an optimisation: a folder that cannot hold it costs a warning only
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        _save_atomic(cache, creep_cache_entry(F, cache.stem))
+    except OSError as exc:
+        import warnings
+
+        warnings.warn(f"creep cache {cache} not stored: {exc}", RuntimeWarning, stacklevel=2)
 
 
 def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:
