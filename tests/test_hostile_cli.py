@@ -143,3 +143,11 @@ def test_a_read_only_folder_is_refused_even_when_run_as_root(tmp_path, monkeypat
     _one_line_error(["build", "S1002", "UIC60", *QUICK, "--out", str(tmp_path / "t.zarr")],
                     "not a writable folder")
     _no_debris(tmp_path, set())
+
+
+def test_a_name_leaving_no_room_for_its_work_folder_is_refused(tmp_path):
+    """A 252-byte table name is valid, its `.work` folder and `.lock` file (257 bytes) are
+    not: refused before the work, not when the work folder is created."""
+    _one_line_error(["build", "S1002", "UIC60", *QUICK, "--out", str(tmp_path / ("t" * 252))],
+                    "longer than", ".work")
+    _no_debris(tmp_path, set())

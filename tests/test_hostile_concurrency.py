@@ -130,3 +130,27 @@ def test_concurrent_builds_of_one_output_never_mix(tmp_path):
     assert table.attrs["complete"] is True
     assert table.attrs["placement"]["gauge"] == pytest.approx(1.435)
     assert not lock_path(out).exists()
+
+
+def test_two_spellings_of_one_output_share_one_lock(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    with OutputLock(real / "t.zarr"):
+        for other in (tmp_path / "link" / "t.zarr", real / "." / "t.zarr"):
+            with pytest.raises(BuildLockedError, match=f"pid {os.getpid()}"):
+                OutputLock(other).acquire()
+
+
+def test_a_file_system_without_flock_warns_and_builds(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    def no_flock(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_flock)
+    with pytest.warns(RuntimeWarning, match="cannot lock files"):
+        with OutputLock(tmp_path / "t.zarr"):
+            pass
+    assert not lock_path(tmp_path / "t.zarr").exists()

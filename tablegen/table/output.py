@@ -60,7 +60,8 @@ def check_output(out: Path, resume: bool, force: bool,
     ``out`` must be a writable folder (`BuildError`).
     """
     out = Path(out)
-    check_writable(out)  # first: a path too long or with a NUL cannot even be looked at
+    check_writable(out, room=len(".work"))  # first: a name too long or with a NUL cannot even
+    # be looked at (room: the work folder's and lock file's names are 5 bytes longer)
     if resume and force:
         raise BuildError("--resume and --force contradict each other: --resume finishes an "
                          "interrupted build of the same configuration, --force starts over; "
@@ -83,11 +84,11 @@ def check_output(out: Path, resume: bool, force: bool,
                               "rebuild)")
 
 
-def check_writable(out: Path, what: str = "") -> None:
+def check_writable(out: Path, what: str = "", room: int = 0) -> None:
     """Refuse an output path that cannot be written, before any work: the nearest existing
     folder on the way to it must be a writable folder (not a file, not read-only), and the
-    name itself must be usable (not too long, no NUL). ``what`` names the option in the
-    message (e.g. "--json")."""
+    name itself must be usable (no NUL; ``room`` bytes shorter than the file system allows, for
+    names derived from it). ``what`` names the option in the message (e.g. "--json")."""
     out = Path(out)
     label = f"{what} {out}" if what else str(out)
     if "\0" in os.fspath(out):
@@ -103,10 +104,12 @@ def check_writable(out: Path, what: str = "") -> None:
         raise BuildError(f"cannot write {label}: {folder} is not a folder")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise BuildError(f"cannot write {label}: {folder} is not a writable folder")
-    too_long = [part for part in out.parts if len(os.fsencode(part)) > max_name]
+    names = [*out.parts[:-1], out.name + "x" * room] if out.name else list(out.parts)
+    too_long = [part for part in names if len(os.fsencode(part)) > max_name]
     if too_long:
         raise BuildError(f"cannot write {label}: the name {too_long[0][:40]!r}... is longer than "
-                         f"the file system's {max_name} bytes")
+                         f"the file system's {max_name - room if room else max_name} bytes"
+                         + (f" ({room} bytes left for '<name>.work')" if room else ""))
     if len(os.fsencode(os.path.abspath(out))) > 4000:
         raise BuildError(f"cannot write {label}: the path is too long")
 
@@ -134,8 +137,9 @@ def _check_same_configuration(out: Path, description: Mapping[str, Any]) -> None
 
 
 def lock_path(out: Path) -> Path:
-    """The lock file of a build of ``out``: ``<table>.lock`` beside the table."""
-    out = Path(out)
+    """The lock file of a build of ``out``: ``<table>.lock`` beside the table (its real path:
+    two spellings of one output, through a symbolic link or ``./``, share one lock)."""
+    out = Path(os.path.realpath(out))
     return out.parent / (out.name + ".lock")
 
 
@@ -171,6 +175,14 @@ class OutputLock:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as exc:
                 owner = _read_lock(fd)
+                if exc.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS):
+                    import warnings  # a file system without flock (some network mounts)
+
+                    warnings.warn(f"{self.path}: this file system cannot lock files "
+                                  f"({exc.strerror}): a concurrent build of {self.out} would "
+                                  "not be detected", RuntimeWarning, stacklevel=3)
+                    self._fd = fd
+                    return
                 os.close(fd)
                 if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                     raise BuildError(f"cannot lock {self.path}: {exc.strerror}") from None
