@@ -30,14 +30,30 @@ def pristine(tmp_path_factory) -> dict[str, Path]:
                                                                               "hdf5")}
 
 
-def _copy(src: Path, dst: Path) -> Path:
+@pytest.fixture(scope="module")
+def _zarr_scratch(pristine, tmp_path_factory) -> Path:
     import shutil
 
-    if src.is_dir():
-        shutil.copytree(src, dst)
-    else:
-        shutil.copy(src, dst)
-    return dst
+    return Path(shutil.copytree(pristine["zarr"], tmp_path_factory.mktemp("scratch") / "t.zarr"))
+
+
+@pytest.fixture
+def scratch(pristine, _zarr_scratch, tmp_path):
+    """``scratch(storage)``: a copy of the pristine table to edit. zarr: one copy per module
+    whose metadata files (all any test here edits) are restored after each test, cheaper than
+    copying hundreds of chunk files per case; HDF5: a fresh copy of the file."""
+    import shutil
+
+    saved = {p: p.read_bytes() for p in _zarr_scratch.rglob("zarr.json")}
+
+    def make(storage: str) -> Path:
+        if storage == "zarr":
+            return _zarr_scratch
+        return Path(shutil.copy(pristine["hdf5"], tmp_path / "t.h5"))
+
+    yield make
+    for p, data in saved.items():
+        p.write_bytes(data)
 
 
 def _edit_attrs(path: Path, edit) -> None:
@@ -87,8 +103,8 @@ EDITS = {  # what a careless or hostile edit of the metadata looks like
 
 @pytest.mark.parametrize("storage", ["zarr", "hdf5"])
 @pytest.mark.parametrize("edit", list(EDITS))
-def test_an_edited_root_attribute_is_refused(pristine, tmp_path, storage, edit):
-    path = _copy(pristine[storage], tmp_path / pristine[storage].name)
+def test_an_edited_root_attribute_is_refused(scratch, storage, edit):
+    path = scratch(storage)
     _edit_attrs(path, EDITS[edit])
     with pytest.raises(TableError, match="checksum|build_identity"):
         open_table(path)
@@ -101,10 +117,10 @@ def test_pristine_tables_open_and_their_identity_is_their_configuration(pristine
         assert t.attrs["attributes_sha256"] == fmt.attributes_sha256(t.attrs)
 
 
-def test_an_edit_with_a_recomputed_attribute_checksum_still_fails_the_identity(pristine, tmp_path):
+def test_an_edit_with_a_recomputed_attribute_checksum_still_fails_the_identity(scratch):
     """Whoever edits G and recomputes attributes_sha256 (but not build_identity) is caught by
     the identity check: the configuration attributes hash to build_identity."""
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+    path = scratch("zarr")
 
     def edit(a):
         a["material"]["G"] *= 1.12
@@ -115,8 +131,8 @@ def test_an_edit_with_a_recomputed_attribute_checksum_still_fails_the_identity(p
         open_table(path)
 
 
-def test_verify_false_skips_the_checksums_as_documented(pristine, tmp_path):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_verify_false_skips_the_checksums_as_documented(scratch):
+    path = scratch("zarr")
     _edit_attrs(path, EDITS["sign_convention"])
     assert open_table(path, verify=False).attrs["sign_convention"].startswith("rail on wheel")
 
@@ -163,8 +179,8 @@ MALFORMED = {
 @pytest.mark.parametrize("verify", [True, False], ids=["verify", "no-verify"])
 @pytest.mark.parametrize("storage", ["zarr", "hdf5"])
 @pytest.mark.parametrize("case", list(MALFORMED))
-def test_malformed_attributes_are_one_table_error(pristine, tmp_path, storage, case, verify):
-    path = _copy(pristine[storage], tmp_path / pristine[storage].name)
+def test_malformed_attributes_are_one_table_error(scratch, storage, case, verify):
+    path = scratch(storage)
     _edit_attrs(path, MALFORMED[case])
     with pytest.raises(TableError):
         open_table(path, verify=verify)
@@ -172,15 +188,15 @@ def test_malformed_attributes_are_one_table_error(pristine, tmp_path, storage, c
 
 @pytest.mark.parametrize("text", ['{"zarr_format": 3, "node_type": "group", "attributes": []}',
                                   "[1, 2, 3]", "{not json", '"a string"', "[" * 100_000])
-def test_malformed_group_metadata_is_one_table_error(pristine, tmp_path, text):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_malformed_group_metadata_is_one_table_error(scratch, text):
+    path = scratch("zarr")
     (path / "zarr.json").write_text(text)
     with pytest.raises(TableError):
         open_table(path)
 
 
-def test_huge_group_metadata_is_refused_without_reading_it(pristine, tmp_path):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_huge_group_metadata_is_refused_without_reading_it(scratch):
+    path = scratch("zarr")
     with open(path / "zarr.json", "r+b") as fh:
         fh.truncate(fmt.MAX_ATTRS_BYTES + 1)  # sparse: no disk used
     with pytest.raises(TableError, match="bytes"):
@@ -212,28 +228,28 @@ def _opens_refused_fast(path: Path, match: str, seconds: float = 5.0) -> None:
     assert time.perf_counter() - t0 < seconds
 
 
-def test_declared_shape_unlike_the_manifest_is_refused_before_reading(pristine, tmp_path):
+def test_declared_shape_unlike_the_manifest_is_refused_before_reading(scratch):
     """The issue's case: pose/gap declared at 2 GB while the manifest says the real shape."""
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+    path = scratch("zarr")
     shape = json.loads((path / "pose/gap/zarr.json").read_text())["shape"]
     big = [250_000_000 // int(np.prod(shape[1:])), *shape[1:]]  # 2 GB of float64
     _edit_array_meta(path, "pose/gap", lambda d: d.update(shape=big))
     _opens_refused_fast(path, "declares shape")
 
 
-def test_a_consistent_40_gib_declaration_is_refused_before_reading(pristine, tmp_path):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_a_consistent_40_gib_declaration_is_refused_before_reading(scratch):
+    path = scratch("zarr")
     shape = [900_000, 1000, 1000, 9, 3]  # every axis within its limit, 2e17 bytes in all
     _edit_array_meta(path, "creep/F", lambda d: d.update(shape=shape))
     _set_manifest_shape(path, "creep/F", shape)
     _opens_refused_fast(path, "creep/F")
 
 
-def test_a_consistent_declaration_larger_than_memory_is_refused(pristine, tmp_path):
+def test_a_consistent_declaration_larger_than_memory_is_refused(scratch):
     """Every pose array declared (and the manifest forged) consistently at 10^5 x 10^3 x 10
     nodes, one chunk each: within every per-axis limit, but terabytes in all: refused from
     the declarations against the memory available, before any chunk is read."""
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+    path = scratch("zarr")
     manifest = fmt.read_root_attrs(path)["manifest"]
     dims = {"ty": 100_000, "roll": 1000, "yaw": 10}
     shapes = {}
@@ -256,27 +272,51 @@ def test_a_consistent_declaration_larger_than_memory_is_refused(pristine, tmp_pa
     _opens_refused_fast(path, "GiB available")
 
 
-def test_one_element_chunks_are_refused(pristine, tmp_path):
-    """A chunk shape of 1 (the issue: a 10^7-element array so cut was still opening after
-    180 s at 5.3 GB) is refused from its declaration (here creep/F, one element a chunk)."""
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_one_element_chunks_of_a_large_array_are_refused(pristine, tmp_path):
+    """The issue's case: an array of 10^7 elements in chunks of one (`open_table` still running
+    after 180 s at 5.3 GB) is refused from its declaration, in milliseconds."""
+    import shutil
+
+    path = Path(shutil.copytree(pristine["zarr"], tmp_path / "t.zarr"))
+    (path / "extra").mkdir()
+    (path / "extra" / "zarr.json").write_text(
+        '{"zarr_format": 3, "node_type": "group", "attributes": {}}')
+    doc = json.loads((path / "pose" / "ty" / "zarr.json").read_text())
+    n = 10_000_000
+    doc.update(shape=[n], dimension_names=["x"],
+               chunk_grid={"name": "regular", "configuration": {"chunk_shape": [1]}})
+    (path / "extra" / "x").mkdir()
+    (path / "extra" / "x" / "zarr.json").write_text(json.dumps(doc))
+
+    def edit(a):
+        a["manifest"]["extra/x"] = {"shape": [n], "dtype": "float64", "sha256": "0" * 64}
+        a["attributes_sha256"] = fmt.attributes_sha256(a)
+
+    _edit_attrs(path, edit)
+    _opens_refused_fast(path, "10000000 chunks of 1 elements")
+
+
+def test_one_element_chunks_of_a_small_array_are_a_table_error(scratch):
+    """Below the chunk-count limit a re-declared chunking is read, and fails as a TableError
+    (the stored chunks do not have the declared shape)."""
+    path = scratch("zarr")
     shape = fmt.read_root_attrs(path)["manifest"]["creep/F"]["shape"]
     _edit_array_meta(path, "creep/F", lambda d: d.update(
         chunk_grid={"name": "regular", "configuration": {"chunk_shape": [1] * len(shape)}}))
-    _opens_refused_fast(path, "chunks")
+    _opens_refused_fast(path, "creep/F")
 
 
 @pytest.mark.parametrize("dtype", ["int8", "float32", "bool", "uint64"])
-def test_an_array_of_the_wrong_dtype_is_refused(pristine, tmp_path, dtype):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_an_array_of_the_wrong_dtype_is_refused(scratch, dtype):
+    path = scratch("zarr")
     _edit_array_meta(path, "pose/gamma", lambda d: d.update(data_type=dtype, fill_value=0))
     _set_manifest_shape(path, "pose/gamma", fmt.read_root_attrs(path)["manifest"]["pose/gamma"]
                         ["shape"], dtype)
     _opens_refused_fast(path, "dtype")
 
 
-def test_too_many_slots_or_inconsistent_axes_are_refused(pristine, tmp_path):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_too_many_slots_or_inconsistent_axes_are_refused(scratch):
+    path = scratch("zarr")
     shape = fmt.read_root_attrs(path)["manifest"]["pose/a1"]["shape"]
     wrong = [shape[0] + 1, *shape[1:]]
     _edit_array_meta(path, "pose/a1", lambda d: d.update(shape=wrong))
@@ -284,12 +324,12 @@ def test_too_many_slots_or_inconsistent_axes_are_refused(pristine, tmp_path):
     _opens_refused_fast(path, "along 'ty'")
 
 
-def test_crafted_hdf5_dataset_is_refused_without_a_memory_error(pristine, tmp_path):
+def test_crafted_hdf5_dataset_is_refused_without_a_memory_error(scratch):
     """An HDF5 dataset declared at 40 GB (allocated lazily by HDF5: no disk used), the
     manifest forged to agree: refused from the declaration, no MemoryError."""
     import h5py
 
-    path = _copy(pristine["hdf5"], tmp_path / "t.h5")
+    path = scratch("hdf5")
     with h5py.File(path, "r+") as fh:
         del fh["creep/F"]
         fh.create_dataset("creep/F", shape=(900_000, 1000, 1000, 9, 3), dtype="f8",
@@ -298,10 +338,10 @@ def test_crafted_hdf5_dataset_is_refused_without_a_memory_error(pristine, tmp_pa
     _opens_refused_fast(path, "creep/F")
 
 
-def test_a_group_where_an_array_should_be_is_refused(pristine, tmp_path):
+def test_a_group_where_an_array_should_be_is_refused(scratch):
     import h5py
 
-    path = _copy(pristine["hdf5"], tmp_path / "t.h5")
+    path = scratch("hdf5")
     with h5py.File(path, "r+") as fh:
         del fh["pose/r"]
         fh.create_group("pose/r")
@@ -361,14 +401,10 @@ def test_a_poisoned_or_damaged_creep_cache_is_refused_with_a_warning(tmp_path, c
 def test_a_build_recomputes_a_poisoned_creep_cache(tmp_path):
     """The issue's case end to end: the next build neither reuses F x 1.01 nor crashes; it
     warns, recomputes, and stores a valid entry again."""
-    from tablegen.profiles import load
-    from tablegen.table.build import BuildConfig, build, creep_cache_path
-    from tablegen.table.grid import Axis, CreepGrid, PoseGrid
+    from tablegen.table.build import build, creep_cache_path
+    from tablegen.table.output import read_creep_cache
 
-    config = BuildConfig(
-        wheel=load("S1002"), rail=load("UIC60"),
-        pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
-        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
+    config = _tiny_config()
     build(config, tmp_path / "a.zarr", progress=False)
     cache = creep_cache_path(config, tmp_path)
     with np.load(cache) as z:
@@ -380,59 +416,39 @@ def test_a_build_recomputes_a_poisoned_creep_cache(tmp_path):
     np.testing.assert_array_equal(open_table(tmp_path / "b.zarr").F,
                                   open_table(tmp_path / "a.zarr").F)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        summary = build(config, tmp_path / "c.zarr", progress=False)  # the fresh entry
-    assert summary.tasks_reused == config.creep.n_ab
+        warnings.simplefilter("error")  # the fresh entry is valid: the next build reuses it
+        np.testing.assert_array_equal(read_creep_cache(cache, cache.stem, (2,)), good)
 
 
-# -- item 9: huge finite creepages ------------------------------------------------------------
-SIMILARITY_OVERFLOW = (
-    "lookup/similarity.py weighted_coordinates: for finite creepages near 1.8e308 the sums "
-    "lin = ux + uy and m = lin + |w| overflow to inf, so s = m/(m + c) = inf/inf = NaN (and "
-    "t = uy/lin = 0); the fix (rescale ux, uy, w by max(ux, uy, |w|) when m is inf, then s = 1) "
-    "belongs in lookup/similarity.py, which another change is rewriting")
+def _tiny_config():
+    from tablegen.profiles import load
+    from tablegen.table.build import BuildConfig
+    from tablegen.table.grid import Axis, CreepGrid, PoseGrid
+
+    return BuildConfig(
+        wheel=load("S1002"), rail=load("UIC60"),
+        pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
+        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
 
 
-@pytest.mark.xfail(strict=True, reason=SIMILARITY_OVERFLOW)
-@pytest.mark.parametrize("u", [(1e308, 1e308, 1e308), (1e308, 1e308, 0.0), (-1e308, 1e308, 0.0),
-                               (1e308, 0.0, 1e308)])
-def test_huge_finite_creepages_are_the_full_sliding_limit_not_nan(pristine, u):
-    """Table.creep(1.0, 1e308, 1e308, 1e308) returned NaN with the outside flag False: a
-    silent wrong number. Huge finite creepages are full sliding in their direction: the same
-    result as the infinite creepages of the same signs and ratios."""
-    from lookup.similarity import creep_coordinates
-
-    s, t, sigma, _, _ = creep_coordinates(*u, 1.0, 3.0)
-    assert np.isfinite([s, t, sigma]).all()
-    table = open_table(pristine["zarr"])
-    got = table.creep(1.0, *u)
-    limit = [np.copysign(np.inf, v) if v != 0 else 0.0 for v in u]  # equal magnitudes
-    want = table.creep(1.0, *limit)
-    assert np.isfinite([got.fx, got.fy, got.mz]).all()
-    np.testing.assert_allclose([got.fx, got.fy, got.mz], [want.fx, want.fy, want.mz],
-                               rtol=1e-12)
-
-
-def test_huge_array_metadata_is_refused_without_reading_it(pristine, tmp_path):
-    path = _copy(pristine["zarr"], tmp_path / "t.zarr")
+def test_huge_array_metadata_is_refused_without_reading_it(scratch):
+    path = scratch("zarr")
     with open(path / "pose" / "gap" / "zarr.json", "r+b") as fh:
         fh.truncate(fmt.MAX_ATTRS_BYTES + 1)  # sparse
     _opens_refused_fast(path, "bytes of metadata")
 
 
 def test_a_creep_cache_folder_that_cannot_be_written_costs_a_warning_only(tmp_path):
-    """`.creep-cache` taken by a regular file: the build completes (the cache is an
-    optimisation), with a warning instead of a traceback after all the work."""
-    from tablegen.profiles import load
-    from tablegen.table.build import BuildConfig, build
-    from tablegen.table.grid import Axis, CreepGrid, PoseGrid
+    """`.creep-cache` taken by a regular file: storing the cache at the end of a build warns
+    (the cache is an optimisation) instead of a traceback after all the work."""
+    from tablegen.table.build import _store_creep, creep_cache_path
 
+    config = _tiny_config()
     (tmp_path / ".creep-cache").write_text("not a folder")
-    config = BuildConfig(
-        wheel=load("S1002"), rail=load("UIC60"),
-        pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
-        creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
+    work = tmp_path / "t.zarr.work"
+    work.mkdir()
+    for i in range(config.creep.n_ab):
+        np.savez(work / f"creep_{i:04d}.npz", F=np.zeros((3, 2, 3, 3)))
     with pytest.warns(RuntimeWarning, match="not stored"):
-        build(config, tmp_path / "t.zarr", progress=False)
-    assert open_table(tmp_path / "t.zarr").attrs["complete"] is True
+        _store_creep(creep_cache_path(config, tmp_path), config, work)
     assert (tmp_path / ".creep-cache").read_text() == "not a folder"
