@@ -452,3 +452,31 @@ def test_a_creep_cache_folder_that_cannot_be_written_costs_a_warning_only(tmp_pa
     with pytest.warns(RuntimeWarning, match="not stored"):
         _store_creep(creep_cache_path(config, tmp_path), config, work)
     assert (tmp_path / ".creep-cache").read_text() == "not a folder"
+
+
+# -- item 9: huge finite creepages ------------------------------------------------------------
+SIMILARITY_OVERFLOW = (
+    "lookup/similarity.py weighted_coordinates: for finite creepages near 1.8e308 the sums "
+    "lin = ux + uy and m = lin + |w| overflow to inf, so s = m/(m + c) = inf/inf = NaN (and "
+    "t = uy/lin = 0); the fix (rescale ux, uy, w by max(ux, uy, |w|) when m is inf, then s = 1) "
+    "belongs in lookup/similarity.py, which another change is rewriting")
+
+
+@pytest.mark.xfail(strict=True, reason=SIMILARITY_OVERFLOW)
+@pytest.mark.parametrize("u", [(1e308, 1e308, 1e308), (1e308, 1e308, 0.0), (-1e308, 1e308, 0.0),
+                               (1e308, 0.0, 1e308)])
+def test_huge_finite_creepages_are_the_full_sliding_limit_not_nan(pristine, u):
+    """Table.creep(1.0, 1e308, 1e308, 1e308) returned NaN with the outside flag False: a
+    silent wrong number. Huge finite creepages are full sliding in their direction: the same
+    result as the infinite creepages of the same signs and ratios."""
+    from lookup.similarity import creep_coordinates
+
+    s, t, sigma, _, _ = creep_coordinates(*u, 1.0, 3.0)
+    assert np.isfinite([s, t, sigma]).all()
+    table = open_table(pristine["zarr"])
+    got = table.creep(1.0, *u)
+    limit = [np.copysign(np.inf, v) if v != 0 else 0.0 for v in u]  # equal magnitudes
+    want = table.creep(1.0, *limit)
+    assert np.isfinite([got.fx, got.fy, got.mz]).all()
+    np.testing.assert_allclose([got.fx, got.fy, got.mz], [want.fx, want.fy, want.mz],
+                               rtol=1e-12)
