@@ -151,3 +151,10 @@ def test_a_name_leaving_no_room_for_its_work_folder_is_refused(tmp_path):
     _one_line_error(["build", "S1002", "UIC60", *QUICK, "--out", str(tmp_path / ("t" * 252))],
                     "longer than", ".work")
     _no_debris(tmp_path, set())
+
+
+def test_a_symbolic_link_loop_on_the_way_is_refused(tmp_path):
+    (tmp_path / "a").symlink_to(tmp_path / "b")
+    (tmp_path / "b").symlink_to(tmp_path / "a")
+    _one_line_error(["build", "S1002", "UIC60", *QUICK, "--out", str(tmp_path / "a" / "t.zarr")],
+                    "cannot write")

@@ -97,9 +97,12 @@ def check_writable(out: Path, what: str = "", room: int = 0) -> None:
         folder = out.parent.resolve()
         while not folder.exists():
             folder = folder.parent
-        max_name = os.pathconf(folder, "PC_NAME_MAX") if folder.is_dir() else 255
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, RuntimeError) as exc:  # RuntimeError: a symbolic-link loop
         raise BuildError(f"cannot write {label}: {exc}") from None
+    try:
+        max_name = os.pathconf(folder, "PC_NAME_MAX") if folder.is_dir() else 255
+    except (OSError, ValueError):  # a file system that does not say: the common limit
+        max_name = 255
     if not folder.is_dir():
         raise BuildError(f"cannot write {label}: {folder} is not a folder")
     if not os.access(folder, os.W_OK | os.X_OK):
