@@ -29,6 +29,7 @@ import hashlib
 import json
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -319,6 +320,9 @@ def identity_of_attrs(attrs: Mapping[str, Any]) -> str:
     return config_identity(d)
 
 
+_ARRAY_NAME = re.compile(r"[A-Za-z0-9_]{1,64}(/[A-Za-z0-9_]{1,64}){0,3}")
+
+
 def _number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
@@ -341,6 +345,9 @@ def _check_attr_types(attrs: Mapping[str, Any], where: str) -> None:
             raise TableError(f"{where}: root attribute {key!r}: {bad[0]!r} = "
                              f"{attrs[key][bad[0]]!r} is not a finite number")
     for name, entry in attrs["manifest"].items():
+        if not _ARRAY_NAME.fullmatch(name):
+            raise TableError(f"{where}: manifest entry {name[:80]!r} is not an array path of "
+                             "the format (group/name: letters, digits, '_')")
         ok = (isinstance(entry, Mapping) and isinstance(entry.get("shape"), list)
               and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0
                       for n in entry["shape"])

@@ -173,6 +173,10 @@ MALFORMED = {
     "complete text": lambda a: a.update(complete="true"),
     "build_identity missing": lambda a: a.pop("build_identity"),
     "attributes_sha256 a list": lambda a: a.update(attributes_sha256=[]),
+    "manifest path outside the table": lambda a: a["manifest"].update(
+        {"../../outside": a["manifest"]["pose/gap"]}),
+    "manifest path absolute": lambda a: a["manifest"].update(
+        {"/etc/x": a["manifest"]["pose/gap"]}),
 }
 
 
