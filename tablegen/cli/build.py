@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from tablegen.cli.paths import SafePath
 from tablegen.table.grid import (
     DEFAULT_CREEP,
     DEFAULT_POSE,
@@ -58,7 +59,7 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
 @click.command("build")
 @click.argument("wheel")
 @click.argument("rail")
-@click.option("--out", type=click.Path(path_type=Path), default=None,
+@click.option("--out", type=SafePath(path_type=Path), default=None,
               help="output table [default: tables/WHEEL_RAIL.zarr or .h5]")
 @click.option("--format", "fmt_name", type=click.Choice(["zarr", "hdf5"]), default="zarr",
               show_default=True, help="table container")
@@ -101,7 +102,15 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
         out = Path("tables") / f"{w.name}_{r.name}{ext}"
     try:
         check_output(Path(out), resume, force)
-    except NothingToResume as exc:  # `make demo` run twice: done, not an error
+    except NothingToResume as exc:  # `make demo` run twice: done, not an error...
+        from tablegen.table.build import BuildConfig
+
+        config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
+                             creep=QUICK_CREEP if quick else DEFAULT_CREEP)
+        try:  # ...if the table is this configuration's (else a BuildError naming what differs)
+            check_output(Path(out), resume, force, config.describe())
+        except NothingToResume:
+            pass
         click.echo(str(exc))
         return
 

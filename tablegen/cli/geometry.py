@@ -13,6 +13,7 @@ import click
 import numpy as np
 
 from tablegen.cli.build import make_placement, placement_options
+from tablegen.cli.paths import SafePath
 from tablegen.units import MM
 
 __all__ = ["geometry_command"]
@@ -76,7 +77,7 @@ def _fmt_mm(v: float | None) -> str:
 @click.option(
     "--plot",
     "plot_path",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=SafePath(dir_okay=False, path_type=Path),
     default=None,
     help="write the contact angle function (chapter Fig. 4.17) as PNG",
 )
@@ -100,7 +101,7 @@ def _fmt_mm(v: float | None) -> str:
 @click.option(
     "--csv",
     "csv_path",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=SafePath(dir_okay=False, path_type=Path),
     default=None,
     help="write the functions over y as CSV (mm, rad, mrad columns)",
 )
@@ -113,6 +114,11 @@ def geometry_command(
 
     Lengths are in mm on the command line (gauge at 14 mm below the rail top).
     """
+    from tablegen.table.output import check_writable
+
+    for path, option in ((csv_path, "--csv"), (plot_path, "--plot")):
+        if path is not None:  # before the minutes of work, not after
+            check_writable(path, option)
     from tablegen.contact.conicity import conicity_simple
     from tablegen.contact.wheelset import wheelset_functions
     from tablegen.profiles import load
