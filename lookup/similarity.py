@@ -163,6 +163,7 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: flo
     table's, ``fy`` and ``mz`` are ``sign_y`` times. Infinite components give ``s = 1`` and
     enter the ratios with weight 1 each (finite ones with 0): equal rates of divergence (a
     finite spin beyond 1.8e308 / sqrt(a/b) becomes infinite when weighted, its own limit).
+    Finite components whose sum overflows give ``s = 1`` with their own ratios.
     """
     return weighted_coordinates(ux, uy, uphi * math.sqrt(a_over_b), c)
 
@@ -186,6 +187,12 @@ def weighted_coordinates(ux: float, uy: float, w: float, c: float):
     sign_y = sign_x * flip_y
     lin = ux + uy
     m = lin + abs(w)
+    if m == math.inf and not infinite:  # finite components whose sum overflows (~1.8e308):
+        k = max(ux, uy, abs(w))  # the full-sliding limit of their ratios, as for infinities
+        ux, uy, w = ux / k, uy / k, w / k
+        lin = ux + uy
+        m = lin + abs(w)
+        infinite = True
     t = uy / lin if lin > 0.0 else 0.0
     sigma = w / m if m > 0.0 else 0.0
     s = 1.0 if infinite else m / (m + c)

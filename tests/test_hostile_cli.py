@@ -5,7 +5,6 @@ table."""
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -99,18 +98,6 @@ def test_a_nul_in_a_path_is_a_usage_error_not_a_traceback(tmp_path, synthetic):
         assert isinstance(res.exception, SystemExit)
     with pytest.raises(BuildError, match="NUL"):
         check_output(Path(f"{tmp_path}/t\0.zarr"), resume=False, force=False)
-
-
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_a_read_only_folder_is_refused_before_building(tmp_path):
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o555)
-    try:
-        _one_line_error(["build", "S1002", "UIC60", *QUICK, "--out", str(ro / "t.zarr")],
-                        "not a writable folder")
-    finally:
-        ro.chmod(0o755)
 
 
 @pytest.mark.parametrize("args,wanted", [

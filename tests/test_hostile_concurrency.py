@@ -156,13 +156,7 @@ def test_a_file_system_without_flock_warns_and_builds(tmp_path, monkeypatch):
     assert not lock_path(tmp_path / "t.zarr").exists()
 
 
-# -- found by this campaign, roots in tablegen/table/build.py outside this change's spots ----
-@pytest.mark.xfail(strict=True, reason=(
-    "tablegen/table/build.py _build_locked writes <table>.work/config.json with write_text (not "
-    "atomic) and reads it with an unguarded json.loads: a build killed while writing it leaves "
-    "a --resume that dies with a JSONDecodeError traceback; fix: write it with _save_atomic's "
-    "tmp + os.replace, and turn a JSONDecodeError/KeyError on reading into a BuildError "
-    "(use --force to start over)"))
+# -- found by this campaign in tablegen/table/build.py, fixed there ------------------------------
 def test_a_truncated_work_identity_is_a_build_error_not_a_traceback(tmp_path):
     from tablegen.table.build import BuildError, _attributes, build
     from tablegen.table.writer import TableWriter
@@ -177,11 +171,6 @@ def test_a_truncated_work_identity_is_a_build_error_not_a_traceback(tmp_path):
         build(config, out, resume=True, progress=False)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "tablegen/table/build.py _wheelset_y: a one-node ty axis (--ty 0) gives a one-node "
-    "wheelset axis, and the wheelset task fails (WheelsetError) after the pose and creep tasks "
-    "ran, leaving an incomplete table and its work folder; fix: n = max(1, round(half / "
-    "step)) (or refuse a one-node ty axis before the work)"))
 def test_a_one_node_ty_axis_gives_a_wheelset_axis_of_two_nodes_at_least():
     from dataclasses import replace
 

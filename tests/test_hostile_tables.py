@@ -459,14 +459,6 @@ def test_a_creep_cache_folder_that_cannot_be_written_costs_a_warning_only(tmp_pa
 
 
 # -- item 9: huge finite creepages ------------------------------------------------------------
-SIMILARITY_OVERFLOW = (
-    "lookup/similarity.py weighted_coordinates: for finite creepages near 1.8e308 the sums "
-    "lin = ux + uy and m = lin + |w| overflow to inf, so s = m/(m + c) = inf/inf = NaN (and "
-    "t = uy/lin = 0); the fix (rescale ux, uy, w by max(ux, uy, |w|) when m is inf, then s = 1) "
-    "belongs in lookup/similarity.py, which another change is rewriting")
-
-
-@pytest.mark.xfail(strict=True, reason=SIMILARITY_OVERFLOW)
 @pytest.mark.parametrize("u", [(1e308, 1e308, 1e308), (1e308, 1e308, 0.0), (-1e308, 1e308, 0.0),
                                (1e308, 0.0, 1e308)])
 def test_huge_finite_creepages_are_the_full_sliding_limit_not_nan(pristine, u):

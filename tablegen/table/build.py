@@ -256,12 +256,22 @@ def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_na
     work.mkdir(parents=True, exist_ok=True)
     ident_file = work / "config.json"
     if ident_file.exists():
-        if json.loads(ident_file.read_text())["identity"] != ident:
+        try:
+            found = json.loads(ident_file.read_text())["identity"]
+        except (ValueError, KeyError, TypeError):  # a file cut short by a kill, or edited
+            raise BuildError(f"{ident_file} is damaged (not the identity of a build): use "
+                             "--force to start over") from None
+        if found != ident:
             raise BuildError(
                 f"{work} belongs to a build with another configuration: use --force to start over"
             )
-    else:
-        ident_file.write_text(json.dumps({"identity": ident, **config.describe()}, indent=1))
+    else:  # atomically: a kill leaves either no file or the whole one
+        tmp = ident_file.with_suffix(".json.tmp")
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(json.dumps({"identity": ident, **config.describe()}, indent=1))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, ident_file)
 
     attrs = _attributes(config, ident)
     if resume and out.exists():
@@ -374,7 +384,7 @@ def _task_costs(config: BuildConfig) -> dict[str, float]:
 def _wheelset_y(config: BuildConfig) -> np.ndarray:
     ty = config.pose.ty
     half = max(abs(ty.start), abs(ty.stop))
-    n = int(round(half / config.wheelset_y_step))
+    n = max(1, int(round(half / config.wheelset_y_step)))  # >= 3 nodes, also for ty = 0 alone
     return config.wheelset_y_step * np.arange(-n, n + 1)
 
 
