@@ -105,11 +105,21 @@ def locate(pk, off, n, inv_h, x):
         x = xn
         outside = True
     if inv_h > 0.0:  # the cell may be off by one next to a node (rounding): t is then 1 or 0
-        i = min(int((x - x0) * inv_h), n - 2)  # to 1e-12, which keeps nodes exact
+        i = _cell_index((x - x0) * inv_h, n)  # to 1e-12, which keeps nodes exact
     else:
         i = _bisect(pk, off, n, x)
     a = load(pk, off + i)
     return i, (x - a) / (load(pk, off + i + 1) - a), outside
+
+
+@numba.njit(cache=True, inline="always")
+def _cell_index(u, n):
+    """min(int(u), n - 2) for u >= 0, clamped in floating point first, so that no value of a
+    table's axes (NaN, inf, a huge 1/step) makes an index outside [0, n - 2]: int() of a NaN
+    or of an out-of-range float is undefined."""
+    u = u if u >= 0.0 else 0.0  # and NaN
+    u = u if u <= n - 2.0 else n - 2.0
+    return int(u)
 
 
 @numba.njit(cache=True, inline="always")
@@ -135,7 +145,7 @@ def _locate_inner(pk, off, n, inv_h, x):
     creep lookup). Returns (i, t); NaN gives cell 0 and t = NaN."""
     if inv_h > 0.0:
         u = (x - load(pk, off)) * inv_h
-        i = min(int(u), n - 2) if u >= 0.0 else 0  # not int(NaN)
+        i = _cell_index(u, n)
     else:
         i = _bisect(pk, off, n, x)
     a = load(pk, off + i)
@@ -247,7 +257,7 @@ def kalker_coefficients(pk, lab):
     n = int(pk[H_NK])
     if not u > 0.0:  # and NaN
         u = 0.0
-    i = min(int(u), n - 2)
+    i = _cell_index(u, n)
     t = min(u - i, 1.0)
     o = int(pk[H_KC]) + KALKER_RECORD * i
     c11 = load(pk, o + K_C11)
@@ -309,7 +319,9 @@ def cell_mask(pk, c):
     """The bits of the slots valid at one of the corners of flat pose cell ``c``, restricted
     to the table's nslot slots (a crafted mask cannot send a kernel to a slot that is not
     there)."""
-    return int(load(pk, int(pk[H_CELLS]) + c)) & ((1 << int(pk[H_NSLOT])) - 1)
+    v = load(pk, int(pk[H_CELLS]) + c)
+    v = v if v >= 0.0 and v < 4.5e15 else 0.0  # a mask, whatever the block holds (and NaN)
+    return int(v) & ((1 << int(pk[H_NSLOT])) - 1)
 
 
 @numba.njit(cache=True, inline="always")

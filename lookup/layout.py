@@ -273,20 +273,10 @@ def _whole(v):
 
 @numba.njit(cache=True, inline="always")
 def _span(pk, h, size, length):
-    """The part at header offset word ``h`` spans ``size`` words inside [HEADER, length)."""
+    """The part at header offset word ``h`` spans ``size`` words inside [HEADER, length) (a
+    fractional offset or count is truncated by the kernels, which only shortens the part)."""
     off = pk[h]
-    return (off >= HEADER) & (off + size <= length) & (off == math.floor(off))
-
-
-@numba.njit(cache=True, inline="always")
-def _axis(pk, h_off, n, h_invh):
-    """The axis at header offset ``h_off`` (``n`` nodes, inside the block) has finite ordered
-    ends and a finite 1/step >= 0: what keeps `lookup.interp.locate` on it."""
-    o = int(pk[h_off])
-    x0 = pk[o]
-    xn = pk[o + int(n) - 1]
-    g = pk[h_invh]
-    return (x0 <= xn) & (abs(x0) < math.inf) & (abs(xn) < math.inf) & (g >= 0.0) & (g < math.inf)
+    return (off >= HEADER) & (off + size <= length)
 
 
 @numba.njit(cache=True, inline="always")
@@ -300,52 +290,64 @@ def _head_ok(pk, n):
 
 
 @numba.njit(cache=True, inline="always")
-def pose_part_ok(pk):
-    """The pose part (axes, records, cell masks) of a block whose header passed `_head_ok`."""
+def pose_spans_ok(pk):
+    """The pose part's counts are in range and its parts (axes, records, cell masks) inside
+    the declared length, from header words alone (after `_head_ok`)."""
     nty, nroll, nyaw, nslot = pk[H_NTY], pk[H_NROLL], pk[H_NYAW], pk[H_NSLOT]
     length = pk[H_LENGTH]
     lim = 1e15  # counts (and their products below) stay exact integers in float64
-    if not ((nty >= 1.0) & (nroll >= 1.0) & (nyaw >= 1.0) & (nslot >= 1.0) & (nty < lim)
-            & (nroll < lim) & (nyaw < lim) & (nslot <= MAX_SLOTS) & _whole(nty) & _whole(nroll)
-            & _whole(nyaw) & _whole(nslot)):
-        return False
     nodes = nty * nroll * nyaw * nslot
     cells = max(nty - 1.0, 1.0) * max(nroll - 1.0, 1.0) * max(nyaw - 1.0, 1.0)
-    if not (_span(pk, H_TY, nty, length) & _span(pk, H_ROLL, nroll, length)
+    return ((nty >= 1.0) & (nroll >= 1.0) & (nyaw >= 1.0) & (nslot >= 1.0) & (nty < lim)
+            & (nroll < lim) & (nyaw < lim) & (nslot <= MAX_SLOTS)
+            & _span(pk, H_TY, nty, length) & _span(pk, H_ROLL, nroll, length)
             & _span(pk, H_YAW, nyaw, length) & _span(pk, H_A, nodes * RECORD_A, length)
-            & _span(pk, H_B, nodes * RECORD_B, length) & _span(pk, H_CELLS, cells, length)):
-        return False
-    return (_axis(pk, H_TY, nty, H_INVH_TY) & _axis(pk, H_ROLL, nroll, H_INVH_ROLL)
-            & _axis(pk, H_YAW, nyaw, H_INVH_YAW))
+            & _span(pk, H_B, nodes * RECORD_B, length) & _span(pk, H_CELLS, cells, length))
 
 
 @numba.njit(cache=True, inline="always")
-def creep_part_ok(pk):
-    """The creep part (axes, t-paired float32 block) of a block whose header passed
-    `_head_ok`."""
+def creep_spans_ok(pk):
+    """`pose_spans_ok` for the creep part (axes, t-paired float32 block)."""
     nab, ns, nt, nsig = pk[H_NAB], pk[H_NS], pk[H_NT], pk[H_NSIGMA]
     length = pk[H_LENGTH]
     lim = 1e15
-    if not ((nab >= 1.0) & (ns >= 2.0) & (nt >= 2.0) & (nsig >= 2.0) & (nab < lim)
-            & (ns < lim) & (nt < lim) & (nsig < lim) & _whole(nab) & _whole(ns) & _whole(nt)
-            & _whole(nsig)):
-        return False
     words = 0.5 * (nab * ns * (nt - 1.0) * nsig * CREEP_PAIR) + 1.0  # with the closing zero
-    if not (_span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
+    return ((nab >= 1.0) & (ns >= 2.0) & (nt >= 2.0) & (nsig >= 2.0) & (nab < lim)
+            & (ns < lim) & (nt < lim) & (nsig < lim)
+            & _span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
             & _span(pk, H_T, nt, length) & _span(pk, H_SIGMA, nsig, length)
-            & _span(pk, H_F, words, length)):
-        return False
-    return (_axis(pk, H_LOG_AB, nab, H_INVH_AB) & _axis(pk, H_S, ns, H_INVH_S)
-            & _axis(pk, H_T, nt, H_INVH_T) & _axis(pk, H_SIGMA, nsig, H_INVH_SIGMA))
+            & _span(pk, H_F, words, length))
 
 
 @numba.njit(cache=True, inline="always")
-def kalker_part_ok(pk):
-    """The kalker part of a block whose header passed `_head_ok`."""
-    nk, g, x0 = pk[H_NK], pk[H_KINVH], pk[H_KX0]
-    return ((nk >= 2.0) & (nk < 1e15) & _whole(nk)
-            & _span(pk, H_KC, nk * KALKER_RECORD, pk[H_LENGTH]) & (g >= 0.0) & (g < math.inf)
-            & (abs(x0) < math.inf))
+def kalker_spans_ok(pk):
+    """`pose_spans_ok` for the kalker part."""
+    nk = pk[H_NK]
+    return (nk >= 2.0) & (nk < 1e15) & _span(pk, H_KC, nk * KALKER_RECORD, pk[H_LENGTH])
+
+
+@numba.njit(cache=True, inline="always")
+def _whole(v):
+    """``v`` is an integer (False for NaN)."""
+    return v == math.floor(v)
+
+
+@numba.njit(cache=True)
+def _values_ok(pk, h_counts, axes):
+    """Counts and offsets are integers; each axis (offset word, count word, 1/step word) has
+    finite ordered ends and a finite 1/step >= 0 (after the spans are known to be inside)."""
+    for h in h_counts:
+        if not _whole(pk[h]):
+            return False
+    for h_off, h_n, h_invh in axes:
+        o = int(pk[h_off])
+        x0 = pk[o]
+        xn = pk[o + int(pk[h_n]) - 1]
+        g = pk[h_invh]
+        if not (x0 <= xn and abs(x0) < math.inf and abs(xn) < math.inf and g >= 0.0
+                and g < math.inf):
+            return False
+    return True
 
 
 @numba.njit(cache=True)
@@ -353,43 +355,53 @@ def layout_error(pk, n):
     """Check a packed table of ``n`` float64 words before any kernel reads it: 0
     (`LAYOUT_OK`) or the `LAYOUT_*` code of the first defect (`LAYOUT_MESSAGES`).
 
-    Checks, against ``n`` and the header alone (O(1), about 60 words, no loop): the version
-    word and field count; every node and slot count in range (1 <= nslot <= MAX_SLOTS); every
-    part's offset and extent inside the declared length, and the declared length <= n; the
-    ends and steps of every axis finite and ordered; counts and offsets integers. Together with
-    the kernels' own clamping (cell indices, the slot mask `lookup.interp.cell_mask`) this
-    keeps every read inside the block whatever its content. Values may still be garbage: a
-    table's integrity is `lookup.format`'s check at open.
+    Checks, against ``n`` (O(1), about 60 words): the version word and field count; every
+    node and slot count in range (1 <= nslot <= MAX_SLOTS); every part's offset and extent
+    inside the declared length, and the declared length <= n (what `table_ok` checks on every
+    call: with the kernels' own clamping of indices and slot masks, `lookup.interp`, it keeps
+    every read inside the block); and the values: counts and offsets integers, the ends and
+    steps of every axis finite and ordered (without them a kernel reads inside the block but
+    serves garbage). A table's integrity is `lookup.format`'s check at open.
     """
     if not _head_ok(pk, n):
         return LAYOUT_VERSION if n >= HEADER and pk.shape[0] >= n and (
             pk[H_VERSION] != PACK_VERSION or pk[H_NFIELD] != NFIELD) else LAYOUT_SHORT
-    if not pose_part_ok(pk):
+    if not (pose_spans_ok(pk) and _values_ok(
+            pk, (H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS),
+            ((H_TY, H_NTY, H_INVH_TY), (H_ROLL, H_NROLL, H_INVH_ROLL),
+             (H_YAW, H_NYAW, H_INVH_YAW)))):
         return LAYOUT_POSE
-    if not creep_part_ok(pk):
+    if not (creep_spans_ok(pk) and _values_ok(
+            pk, (H_NAB, H_NS, H_NT, H_NSIGMA, H_LOG_AB, H_S, H_T, H_SIGMA, H_F),
+            ((H_LOG_AB, H_NAB, H_INVH_AB), (H_S, H_NS, H_INVH_S), (H_T, H_NT, H_INVH_T),
+             (H_SIGMA, H_NSIGMA, H_INVH_SIGMA)))):
         return LAYOUT_CREEP
-    if not kalker_part_ok(pk):
+    if not (kalker_spans_ok(pk) and _whole(pk[H_NK]) and _whole(pk[H_KC])
+            and abs(pk[H_KX0]) < math.inf and pk[H_KINVH] >= 0.0 and pk[H_KINVH] < math.inf):
         return LAYOUT_KALKER
     return LAYOUT_OK
 
 
 @numba.njit(cache=True, inline="always")
 def table_ok(pk, n):
-    """`layout_error` is 0 (``pk`` of ``n`` words is a sound packed table), inlined: what the
-    entry points reading every part check."""
-    return _head_ok(pk, n) and pose_part_ok(pk) and creep_part_ok(pk) and kalker_part_ok(pk)
+    """Every read of a kernel stays inside the ``n`` words of ``pk``: the header is this
+    layout's and every count and part is in range (header words only, a few ns; the kernels
+    clamp every index computed from the axes' values, `lookup.interp`, so that garbage axis
+    values give garbage numbers, never a read outside). `layout_error` checks the values too.
+    What the entry points reading every part check."""
+    return _head_ok(pk, n) and pose_spans_ok(pk) and creep_spans_ok(pk) and kalker_spans_ok(pk)
 
 
 @numba.njit(cache=True, inline="always")
 def creep_ok(pk, n):
     """`table_ok` for the entry points that read the creep part only."""
-    return _head_ok(pk, n) and creep_part_ok(pk)
+    return _head_ok(pk, n) and creep_spans_ok(pk)
 
 
 @numba.njit(cache=True, inline="always")
 def pose_ok(pk, n):
     """`table_ok` for the entry points that read the pose part only."""
-    return _head_ok(pk, n) and pose_part_ok(pk)
+    return _head_ok(pk, n) and pose_spans_ok(pk)
 
 
 @numba.njit(cache=True, inline="always")

@@ -272,7 +272,7 @@ def _hostile(pk: np.ndarray):
                               ("creep block past the end", layout.H_F, pk[layout.H_LENGTH]),
                               ("pose records past the end", layout.H_A, pk[layout.H_LENGTH]),
                               ("kalker nodes 1e9", layout.H_NK, 1e9),
-                              ("roll axis 1/step NaN", layout.H_INVH_ROLL, np.nan)):
+                              ("roll count 0", layout.H_NROLL, 0.0)):
         b = pk.copy()
         b[word] = value
         out.append((name, b, b.size))
@@ -310,3 +310,32 @@ def test_truncated_or_crafted_buffers_are_refused_before_any_read(lib, table):
                             0, 0, 0, _ptr(fout), _ptr(res), _ptr(valid), _ptr(valid),
                             _ptr(flags))
         assert rc == cabi.ERR_LAYOUT and (fout == -7.0).all() and (res == -7.0).all(), name
+
+
+def test_garbage_axis_values_are_served_from_inside_the_block(lib, table):
+    """Axis values are not counts or extents: the per-call check lets them through (a few ns),
+    and the kernels clamp every index they compute from them, so a NaN or infinite 1/step
+    gives numbers read from inside the buffer (which ends at a PROT_NONE page), not a crash."""
+    pk = table.kernel_args()
+    nslot = table.nslot
+    z = np.zeros(2)
+    for word in (layout.H_INVH_TY, layout.H_INVH_ROLL, layout.H_INVH_S, layout.H_KINVH):
+        for value in (np.nan, np.inf, 1e300):
+            b = pk.copy()
+            b[word] = value
+            own = guarded(b)
+            geo = np.full((2, nslot, layout.NFIELD), -7.0)
+            valid = np.full((2, nslot), 9, dtype=np.uint8)
+            flags = np.full(2, 9, dtype=np.uint8)
+            rc = lib.run_geometry(cabi.addresses()["lookup_geometry"], _ptr(own), own.size, 2,
+                                  _ptr(z + 1e-3), _ptr(z), _ptr(z), 0, 0, _ptr(geo),
+                                  _ptr(valid), _ptr(flags))
+            assert rc >= 0, (word, value)
+            c = np.full((2, nslot), 1e-3)
+            fout = np.full((2, nslot, layout.NFORCE), -7.0)
+            res = np.full((2, layout.NRESULTANT), -7.0)
+            rc = lib.run_forces(cabi.addresses()["lookup_forces"], _ptr(own), own.size, 2,
+                                _ptr(z + 1e-3), _ptr(z), _ptr(z), _ptr(c), _ptr(c), _ptr(c),
+                                _ptr(c + 0.3), _ptr(z + 1e4), 0, 0, 0, _ptr(fout), _ptr(res),
+                                _ptr(valid), _ptr(valid), _ptr(flags))
+            assert rc >= 0, (word, value)
