@@ -248,14 +248,10 @@ def creep_curves(table, model, N: float = 80e3, mu: float = 0.3, n: int = 41) ->
     from lookup.similarity import hertz_reduced_creepages
     from tablegen.mechanics.fastsim import fastsim
 
-    ty0 = float(np.clip(0.0, table.ty[0], table.ty[-1]))
-    g = table.geometry(ty0, 0.0, 0.0, outside="clamp")
-    ok = np.flatnonzero(g["valid"] & (g["gap"] == 0.0))
-    if ok.size == 0:
+    centred = _centred_contact(table, N)
+    if centred is None:
         return None
-    k = int(ok[0])
-    a, b = g["a1"][k] * np.cbrt(N), g["b1"][k] * np.cbrt(N)
-    cij = tuple(float(g[c][k]) for c in ("c11", "c22", "c23"))
+    a, b, cij = centred
     x = np.linspace(0.0, 1.0, n)
     zero = np.zeros(n)
     sweeps = {"Fx(xi)": (10e-3 * x, zero, zero), "Fy(eta)": (zero, 10e-3 * x, zero),
@@ -490,18 +486,28 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     return paths
 
 
-def _reference_contact(table, N: float = 80e3, mu: float = 0.3) -> dict | None:
-    """ξ per unit reduced creepage of the centred tread contact (N, mu), or None."""
-    from lookup.similarity import flexibilities
-
+def _centred_contact(table, N: float) -> tuple[float, float, tuple[float, ...]] | None:
+    """(a, b (m), (c11, c22, c23)) of the table's tread contact at the centred pose under the
+    load N (N), or None if the table has none there."""
     ty0 = float(np.clip(0.0, table.ty[0], table.ty[-1]))
     g = table.geometry(ty0, 0.0, 0.0, outside="clamp")
     ok = np.flatnonzero(g["valid"] & (g["gap"] == 0.0))
     if ok.size == 0:
         return None
-    s = int(ok[0])
-    a, b = g["a1"][s] * N ** (1 / 3), g["b1"][s] * N ** (1 / 3)
+    k = int(ok[0])
+    return (float(g["a1"][k] * np.cbrt(N)), float(g["b1"][k] * np.cbrt(N)),
+            tuple(float(g[c][k]) for c in ("c11", "c22", "c23")))
+
+
+def _reference_contact(table, N: float = 80e3, mu: float = 0.3) -> dict | None:
+    """ξ per unit reduced creepage of the centred tread contact (N, mu), or None."""
+    from lookup.similarity import flexibilities
+
+    centred = _centred_contact(table, N)
+    if centred is None:
+        return None
+    a, b, cij = centred
     p0 = 1.5 * N / (np.pi * a * b)
-    L1, _, _ = flexibilities(a, b, table.G, g["c11"][s], g["c22"][s], g["c23"][s])
+    L1, _, _ = flexibilities(a, b, table.G, *cij)
     return {"xi_per_ux": float(L1 * mu * p0 / a),
             "label": f"centred tread contact, N = {N / 1e3:.0f} kN, μ = {mu:g}"}
