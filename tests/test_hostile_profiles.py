@@ -36,6 +36,11 @@ def test_point_file_table_builds_with_two_workers(tmp_path):
         wheel=load("S1002"), rail=load("MBench_UIC60"),
         pose=PoseGrid(Axis("ty", -1e-3, 1e-3, 1e-3), Axis("roll", 0, 0, 1), Axis("yaw", 0, 0, 1)),
         creep=CreepGrid(n_ab=2, n_s=3, n_t=2, n_sigma=3), nx=8, ny=8, wheelset_y_step=1e-3)
+    # this process has run numba's parallel code first (its GNU OpenMP threads are up): the
+    # workers must not be forked from it (they died: "fork() called from a process already
+    # using GNU OpenMP")
+    from tablegen.mechanics.fastsim import fastsim_normalised_batch
+    fastsim_normalised_batch(np.ones(64), np.ones(64), np.ones(64), np.ones(64), 16, 8)
     out = tmp_path / "t.zarr"
     summary = build(config, out, workers=2, progress=False)
     assert summary.tasks_run > 1

@@ -181,9 +181,14 @@ class _Runner:
             if own:
                 client.close()
         elif self.workers > 1:
+            import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
-            with ProcessPoolExecutor(self.workers) as pool:
+            # spawned, not forked: a process that already ran numba's parallel code holds GNU
+            # OpenMP threads, and a forked child of it dies ("fork() called from a process
+            # already using GNU OpenMP"); the tasks are module functions, their arguments pickle
+            with ProcessPoolExecutor(self.workers,
+                                     mp_context=multiprocessing.get_context("spawn")) as pool:
                 futs = {pool.submit(fn, *args): key for key, fn, args in tasks}
                 for fut in as_completed(futs):
                     yield futs[fut], fut.result()
