@@ -308,20 +308,15 @@ def theory_sweeps(contact_csv: str | os.PathLike, n: int = 21) -> dict:
     FASTSIM with the parabolic and the elliptic traction bound, on ``n`` creepages each, and
     CONTACT's own exact points. Returns ``{sweep: {"x", "exact", "parabolic", "elliptic",
     "contact_x", "contact"}}`` with (n, 3) arrays of Fx, Fy (N), Mz (N m)."""
-    import csv
-    from pathlib import Path
-
-    from tablegen.mechanics.exact import exact
+    from tablegen.mechanics.exact import CONTACT_CASE, contact_rows, exact
     from tablegen.mechanics.fastsim import fastsim
     from tablegen.mechanics.kalker import creep_coefficients
 
-    lines = [ln for ln in Path(contact_csv).read_text(encoding="utf-8").splitlines()
-             if ln and not ln.startswith("#")]
-    recs = list(csv.DictReader(lines))
-    num = ("a", "b", "xi", "eta", "phi", "Fx", "Fy", "Mz")
-    ex = {k: np.array([float(r[k]) for r in recs if r["theory"] == "exact"]) for k in num}
+    recs = contact_rows(str(contact_csv))
+    ex = {k: np.array([r[k] for r in recs]) for k in recs[0]}
     a = float(ex["a"][0])
-    N, mu, G, nu = 80e3, 0.3, 8.203125e10, 0.28
+    N, mu, nu = CONTACT_CASE["N"], CONTACT_CASE["mu"], CONTACT_CASE["nu"]
+    G = CONTACT_CASE["E"] / (2.0 * (1.0 + nu))
     c = creep_coefficients(np.array([1.0]), nu)
     cij = (float(c.c11[0]), float(c.c22[0]), float(c.c23[0]))
     sweeps = {"Fx(xi)": ("xi", 5e-3, (1.0, 0.0, 0.0), 0.0),

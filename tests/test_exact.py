@@ -5,7 +5,6 @@ on the solved fields, and the circular case against CONTACT's results.
 Coarse grids throughout (the module runs in seconds after compilation).
 """
 
-import csv
 import math
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from tablegen.mechanics.exact import (
     DEFAULT_N,
     ExactInputError,
     _rect,
+    contact_rows,
     exact,
     exact_normalised,
     exact_normalised_batch,
@@ -299,10 +299,7 @@ def test_bad_input_is_refused() -> None:
 
 
 def _contact_rows() -> list[dict[str, float]]:
-    with CONTACT_CSV.open() as f:
-        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    return [{k: float(v) for k, v in r.items() if k != "theory"}
-            for r in rows if r["theory"] == "exact"]
+    return contact_rows(str(CONTACT_CSV))
 
 
 def _sweep_max_mz(rows, pick) -> float:

@@ -5,10 +5,11 @@ from pathlib import Path
 
 import numpy as np
 
+from tablegen.mechanics.exact import CONTACT_CASE
 from tablegen.plots import plot_theory_comparison, theory_sweeps
 
 CONTACT_CSV = Path("/work/shared/reference-data/contact_creep/circular_contact_creep_curves.csv")
-MU_N = 0.3 * 80e3
+MU_N = CONTACT_CASE["mu"] * CONTACT_CASE["N"]
 
 
 def test_exact_curves_meet_contact_and_fastsim_curves_do_not(tmp_path):

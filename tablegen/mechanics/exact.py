@@ -132,9 +132,11 @@ from tablegen.errors import TablegenError
 from tablegen.mechanics.kalker import creep_coefficients
 
 __all__ = [
+    "CONTACT_CASE",
     "DEFAULT_N",
     "ExactInputError",
     "ExactResult",
+    "contact_rows",
     "exact",
     "exact_normalised",
     "exact_normalised_batch",
@@ -847,16 +849,25 @@ def exact(
 
 
 _CONTACT_CSV = "/work/shared/reference-data/contact_creep/circular_contact_creep_curves.csv"
+#: The material and load of that file (its header): E (Pa), nu (-), N (N), mu (-), both bodies.
+CONTACT_CASE = {"E": 2.1e11, "nu": 0.28, "N": 80e3, "mu": 0.3}
 
 
-def _contact_sweeps(path: str) -> dict[str, list[dict[str, float]]]:
-    """CONTACT's exact-theory rows of the circular-case file, grouped by sweep."""
+def contact_rows(path: str = _CONTACT_CSV, theory: str = "exact") -> list[dict[str, float]]:
+    """The rows of CONTACT's circular-case file computed with ``theory`` ("exact" or
+    "fastsim_kalker3flx"): a, b (m), xi, eta (-), phi (1/m), Fx, Fy (N), Mz (N m) of the rail on
+    the wheel (`CONTACT_CASE` gives the material and load)."""
     import csv
 
     with open(path) as f:
         rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    rows = [{k: float(v) for k, v in r.items() if k != "theory"}
-            for r in rows if r["theory"] == "exact"]
+    return [{k: float(v) for k, v in r.items() if k != "theory"}
+            for r in rows if r["theory"] == theory]
+
+
+def _contact_sweeps(path: str) -> dict[str, list[dict[str, float]]]:
+    """CONTACT's exact-theory rows of the circular-case file, grouped by sweep."""
+    rows = contact_rows(path)
     sweeps: dict[str, list[dict[str, float]]] = {
         "eta=1e-3 + phi": [], "eta": [], "phi": [], "xi": [], "linear (1e-5)": []}
     for r in rows:
@@ -878,7 +889,7 @@ def _measure_contact(n: int, extrapolate: bool, path: str = _CONTACT_CSV) -> Non
     sweep's largest |Mz|; absolute where the sweep has no moment)."""
     import time
 
-    E, nu, N, mu = 2.1e11, 0.28, 80e3, 0.3
+    E, nu, N, mu = (CONTACT_CASE[k] for k in ("E", "nu", "N", "mu"))
     G = E / (2.0 * (1.0 + nu))
     mun = mu * N
     label = f"n={n}" + (f" extrapolated with n={n // 2}" if extrapolate else " plain")
@@ -937,7 +948,7 @@ def _measure_fastsim(n: int = DEFAULT_N) -> None:
     from lookup.similarity import hertz_reduced_creepages
     from tablegen.mechanics.fastsim import fastsim_normalised_batch
 
-    E, nu, N, mu = 2.1e11, 0.28, 80e3, 0.3
+    E, nu, N, mu = (CONTACT_CASE[k] for k in ("E", "nu", "N", "mu"))
     G = E / (2.0 * (1.0 + nu))
     a0 = 6.233817e-3
     print("max deviation of FASTSIM from the exact theory (exact: n = "
