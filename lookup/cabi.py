@@ -20,11 +20,13 @@ out-of-range rules are theirs (and docs/CONVENTIONS.md). They hold no state and 
 lives as long as this module stays imported. Like the kernels they do not validate inputs:
 finite pose and creepages (reduced creepages may be +-inf), ``a_over_b > 0``, ``mu >= 0``,
 ``load >= 0`` with a total load. Each first checks the block against the length the host
-passes (`lookup.layout.layout_error`: version word, field count, every count, every part's
-offset and extent, the axes' ends; O(1), about 60 header words) and returns `ERR_LAYOUT`
-without touching its outputs, and without reading beyond ``words``, if it is not a sound
-packed table of this layout: a truncated, crafted or foreign buffer is refused, never read
-out of bounds.
+passes (`lookup.layout.creep_ok`, `pose_ok`, `table_ok` for the part it reads: version word,
+field count, every count, every part's offset and extent, from header words alone, a few ns)
+and returns `ERR_LAYOUT` without touching its outputs, and without reading beyond ``words``,
+if they fail: a truncated, crafted or foreign buffer is refused, never read out of bounds.
+Axis values are not checked per call (`lookup.layout.layout_error` reports them): the kernels
+clamp every index computed from them, so garbage values give garbage numbers from inside the
+block.
 
 Cached by numba, keyed on the sources (`lookup.numba_cache.source_key`: numba's own key would
 miss a changed kernel); nothing is compiled at import, the first `addresses()` call compiles
