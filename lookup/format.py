@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 FORMAT_NAME = "wheelrail-table"
-FORMAT_VERSION = 2  # 2: the kalker/ group (c_ij over ln(a/b)) the forces read
+FORMAT_VERSION = 3  # 2: the kalker/ group the forces read; 3: pose/margin and continued slots
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -134,6 +134,8 @@ POSE_FIELDS: dict[str, ArraySpec] = {
     "R_wheel": ArraySpec(POSE_DIMS, "m", "transverse radius of the wheel, positive convex"),
     "R_rail": ArraySpec(POSE_DIMS, "m", "transverse radius of the rail, positive convex"),
     "a_over_b": ArraySpec(POSE_DIMS, "1", "ellipse ratio a/b"),
+    "margin": ArraySpec(POSE_DIMS, "m^(2/3)",
+                        "fold margin: the contact exists where > 0, zero where it folds away"),
 }
 #: Optional pose fields (stored by some builders, not used by the runtime: Mz comes from the
 #: creep table).
@@ -144,7 +146,9 @@ POSE_FIELD_NAMES: tuple[str, ...] = tuple(POSE_FIELDS)
 FORCES_NFIELD = 8
 POSE_FIELD_INDEX: dict[str, int] = {name: i for i, name in enumerate(POSE_FIELD_NAMES)}
 
-POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this pose", "uint8")
+POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this pose, 2 = its "
+                       "fields continued onto a pose without it (margin < 0)", "uint8")
+VALID_NONE, VALID_CONTACT, VALID_CONTINUED = 0, 1, 2
 POSE_DZ = ArraySpec(("ty", "roll", "yaw"), "m", "vertical wheelset centre position at first touch")
 
 CREEP_DIMS: tuple[str, ...] = ("log_ab", "s", "t", "sigma", "component")

@@ -2,12 +2,13 @@
 
 * `locate`: the cell of a coordinate on an increasing axis (direct index on a uniform axis,
   else bisection), clamped and flagged outside.
-* pose fields (`pose_locate`, `pose_blend`): trilinear in (ty, roll, yaw), per slot, over the
-  *valid* corners only. A slot is valid at a query when the trilinear weight of its valid
-  corners is >= 1/2 (or, where no slot reaches 1/2, when it has the largest weight); its values
-  are then the trilinear combination of the valid corners re-weighted to sum 1. Values of two
-  slots are never mixed, so two physical contacts are never blended. At nodes: exact. The
-  8-corner blends run on explicit vectors (`lookup._intrinsics.blend_rows`).
+* pose fields (`pose_locate`, `pose_blend`): trilinear in (ty, roll, yaw), per slot. Where a
+  slot's contact exists at some corners of a cell only (it folds away or appears inside the
+  cell), its fields are continued onto the other corners (`tablegen.table.slots.
+  continue_slots`) and the slot is valid where its interpolated fold margin is >= 0 (or, where
+  no slot is valid, the slot of largest margin). Values of two slots are never mixed, so two
+  physical contacts are never blended. At nodes: exact. The 8-corner blends run on explicit
+  vectors (`lookup._intrinsics.blend_rows`).
 * creep table (`creep_cell`, `creep_interp`): quadrilinear in (ln(a/b), s, t, sigma) with
   outputs innermost, after folding the query into the stored domain ux, uy >= 0 with the odd
   symmetry u -> -u (F -> -F) and the mirror (ux, uy, uphi) -> (ux, -uy, -uphi)
@@ -29,6 +30,7 @@ import numba
 
 from lookup._intrinsics import blend_pairs, blend_rows, float32_words, load, lowest_bit
 from lookup.layout import (
+    CELL_WORDS,
     CREEP_NOUT,
     CREEP_PAIR,
     H_A,
@@ -67,7 +69,7 @@ from lookup.layout import (
     K_C22,
     K_C23,
     KALKER_RECORD,
-    P_K,
+    P_MARGIN,
     P_YC,
     RECORD_A,
     RECORD_B,
@@ -315,11 +317,11 @@ def pose_locate(pk, ty, roll, yaw, right):
 
 
 @numba.njit(cache=True, inline="always")
-def cell_mask(pk, c):
-    """The bits of the slots valid at one of the corners of flat pose cell ``c``, restricted
-    to the table's nslot slots (a crafted mask cannot send a kernel to a slot that is not
-    there)."""
-    v = load(pk, int(pk[H_CELLS]) + c)
+def cell_mask(pk, c, word):
+    """Word ``word`` of the masks of flat pose cell ``c`` (0: the slots with a contact at one of
+    its corners, 1: those without one at all 8), restricted to the table's nslot slots (a
+    crafted mask cannot send a kernel to a slot that is not there)."""
+    v = load(pk, int(pk[H_CELLS]) + CELL_WORDS * c + word)
     v = v if v >= 0.0 and v < 4.5e15 else 0.0  # a mask, whatever the block holds (and NaN)
     return int(v) & ((1 << int(pk[H_NSLOT])) - 1)
 
@@ -337,47 +339,39 @@ def pose_steps(pk, i0, i1, i2):
 
 
 @numba.njit(cache=True, inline="always")
-def _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s):
-    """Trilinear weights of slot ``s`` at the 8 corners, zero where the slot holds no contact:
-    (weights, node indices, first valid node or -1, total weight of the valid corners)."""
-    rec = int(pk[H_NSLOT]) * RECORD_A  # node stride
-    oV = int(pk[H_A]) + s * RECORD_A + P_K  # k_hertz: 0 where the slot holds no contact
+def _corner_weights(node, s0, s1, s2, t0, t1, t2):
+    """Trilinear weights of the 8 corners and their node indices."""
     u0 = 1.0 - t0
     u1 = 1.0 - t1
     u2 = 1.0 - t2
     j = (node, node + s0, node + s1, node + s0 + s1,
          node + s2, node + s0 + s2, node + s1 + s2, node + s0 + s1 + s2)
-    v = (load(pk, oV + j[0] * rec) != 0.0, load(pk, oV + j[1] * rec) != 0.0,
-         load(pk, oV + j[2] * rec) != 0.0, load(pk, oV + j[3] * rec) != 0.0,
-         load(pk, oV + j[4] * rec) != 0.0, load(pk, oV + j[5] * rec) != 0.0,
-         load(pk, oV + j[6] * rec) != 0.0, load(pk, oV + j[7] * rec) != 0.0)
-    w = (u0 * u1 * u2 if v[0] else 0.0, t0 * u1 * u2 if v[1] else 0.0,
-         u0 * t1 * u2 if v[2] else 0.0, t0 * t1 * u2 if v[3] else 0.0,
-         u0 * u1 * t2 if v[4] else 0.0, t0 * u1 * t2 if v[5] else 0.0,
-         u0 * t1 * t2 if v[6] else 0.0, t0 * t1 * t2 if v[7] else 0.0)
-    ref = -1  # a node that holds the slot, read in place of the others (with weight 0)
-    if v[0] or v[1] or v[2] or v[3]:
-        ref = j[0] if v[0] else (j[1] if v[1] else (j[2] if v[2] else j[3]))
-    elif v[4] or v[5] or v[6] or v[7]:
-        ref = j[4] if v[4] else (j[5] if v[5] else (j[6] if v[6] else j[7]))
-    wv = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
-    return w, j, v, ref, wv
+    w = (u0 * u1 * u2, t0 * u1 * u2, u0 * t1 * u2, t0 * t1 * u2,
+         u0 * u1 * t2, t0 * u1 * t2, u0 * t1 * t2, t0 * t1 * t2)
+    return w, j
 
 
 @numba.njit(cache=True, inline="always")
-def _slot_values(pk, s, w, j, v, ref, wv, nf, right, out):
-    """The first ``nf`` fields of slot ``s``: sum of w P over the corners / wv into out[s]
-    (corners without the slot read node ``ref`` with weight 0: no NaN enters), from record
-    block A and, when ``nf`` > RECORD_A, block B."""
-    n = (j[0] if v[0] else ref, j[1] if v[1] else ref, j[2] if v[2] else ref,
-         j[3] if v[3] else ref, j[4] if v[4] else ref, j[5] if v[5] else ref,
-         j[6] if v[6] else ref, j[7] if v[7] else ref)
+def _margin(pk, s, w, j):
+    """Slot ``s``'s fold margin (m^(2/3)) interpolated at the corners ``j`` with weights ``w``:
+    the contact exists where it is >= 0."""
+    step = int(pk[H_NSLOT]) * RECORD_B
+    o = int(pk[H_B]) + s * RECORD_B + (P_MARGIN - RECORD_A)
+    return (((w[0] * load(pk, o + j[0] * step) + w[1] * load(pk, o + j[1] * step))
+             + (w[2] * load(pk, o + j[2] * step) + w[3] * load(pk, o + j[3] * step)))
+            + ((w[4] * load(pk, o + j[4] * step) + w[5] * load(pk, o + j[5] * step))
+               + (w[6] * load(pk, o + j[6] * step) + w[7] * load(pk, o + j[7] * step))))
+
+
+@numba.njit(cache=True, inline="always")
+def _slot_values(pk, s, w, j, nf, right, out):
+    """The first ``nf`` fields of slot ``s``: sum of w P over the corners into out[s], from
+    record block A and, when ``nf`` > RECORD_A, block B."""
     nslot = int(pk[H_NSLOT])
-    scale = 1.0 / wv
-    _blend_block(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, n, w, scale, out, s, 0,
+    _blend_block(pk, int(pk[H_A]) + s * RECORD_A, nslot * RECORD_A, j, w, 1.0, out, s, 0,
                  min(nf, RECORD_A))
     if nf > RECORD_A:
-        _blend_block(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, n, w, scale, out, s,
+        _blend_block(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, j, w, 1.0, out, s,
                      RECORD_A, nf - RECORD_A)
     if right:
         out[s, P_YC] = -out[s, P_YC]
@@ -402,24 +396,27 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
     slot is a branch that mispredicts on random poses."""
     i0, i1, i2, t0, t1, t2, outside, c = located
     node, s0, s1, s2 = pose_steps(pk, i0, i1, i2)
-    todo = 0 if outside and nan_outside else cell_mask(pk, c)  # slots with a contact here
+    todo = 0 if outside and nan_outside else cell_mask(pk, c, 0)  # slots with a contact here
+    partial = cell_mask(pk, c, 1) & todo if todo else 0  # ... not at every corner
+    w, j = _corner_weights(node, s0, s1, s2, t0, t1, t2)
     bits = 0
     best = -1
-    best_w = 0.0
+    best_m = -math.inf
     while todo:
         s = lowest_bit(todo)
         todo &= todo - 1
-        w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, s)
-        if wv >= 0.5:
-            bits |= 1 << s
-            _slot_values(pk, s, w, j, v, ref, wv, nf, right, out)
-        elif wv > best_w:
-            best_w = wv
-            best = s
-    if bits == 0 and best >= 0:
-        w, j, v, ref, wv = _corner_weights(pk, node, s0, s1, s2, t0, t1, t2, best)
+        if (partial >> s) & 1:
+            m = _margin(pk, s, w, j)
+            if not m >= 0.0:  # the contact folds away (or appears) inside the cell, not here
+                if m > best_m:
+                    best_m = m
+                    best = s
+                continue
+        bits |= 1 << s
+        _slot_values(pk, s, w, j, nf, right, out)
+    if bits == 0 and best >= 0:  # no contact holds here: the one closest to holding
         bits = 1 << best
-        _slot_values(pk, best, w, j, v, ref, wv, nf, right, out)
+        _slot_values(pk, best, w, j, nf, right, out)
     nslot = out.shape[0]
     if fill:
         rest = ((1 << nslot) - 1) & ~bits

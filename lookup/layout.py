@@ -12,10 +12,12 @@ each part on a 64-byte line):
     pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
     pose records A [ty, roll, yaw, slot, RECORD_A]    the first FORCES_NFIELD pose fields
                                     (`lookup.format.POSE_FIELD_NAMES`; those the forces read:
-                                    one 64-byte line), k_hertz = 0 where the slot holds no
-                                    contact (its valid flag)
+                                    one 64-byte line), k_hertz = 0 where the slot holds
+                                    neither a contact nor values continued from one
     pose records B [ty, roll, yaw, slot, RECORD_B]    the other fields, zero-padded
-    cell masks  [cty, croll, cyaw]  bit s set: slot s valid at a corner of the cell
+    cell masks  [cty, croll, cyaw, 2]  bit s of word 0 set: slot s holds a contact at a corner
+                                    of the cell (and values at all 8); of word 1: not at all 8
+                                    corners (the query reads the slot's fold margin)
     creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`)
     creep F     [ab, s, t - 1, sigma, 2, 3]   (fx, fy, mz) on the folded domain, t paired: at
                                     t cell j, nodes j and j + 1 side by side, so a query reads
@@ -48,6 +50,7 @@ P_XC = POSE_FIELD_INDEX["x_contact"]
 P_A1 = POSE_FIELD_INDEX["a1"]
 P_B1 = POSE_FIELD_INDEX["b1"]
 P_K = POSE_FIELD_INDEX["k_hertz"]
+P_MARGIN = POSE_FIELD_INDEX["margin"]
 assert max(P_GAP, P_GAMMA, P_YC, P_ZC, P_XC, P_A1, P_B1, P_K) < FORCES_NFIELD
 #: Pose fields the forces interpolate: whole groups of 4 (`lookup._intrinsics.blend_rows`).
 NF_FORCES = -(-FORCES_NFIELD // 4) * 4
@@ -77,7 +80,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 5
+PACK_VERSION = 6
 #: Header words (float64 each; counts and offsets are exact integers).
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
@@ -94,7 +97,9 @@ HEADER = 40
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
 RECORD_A, RECORD_B = NF_FORCES, -(-(NFIELD - NF_FORCES) // 4) * 4
-assert P_K < RECORD_A and NFIELD - RECORD_A < RECORD_B
+assert P_K < RECORD_A and NFIELD - RECORD_A <= RECORD_B and P_MARGIN >= RECORD_A
+#: Words per cell of the cell masks: the slots with a contact, those without one at a corner.
+CELL_WORDS = 2
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
 #: Values per t-paired creep group (two t nodes of the 3 outputs) and per t node.
@@ -112,21 +117,37 @@ def inv_step(axis: np.ndarray) -> float:
 
 
 def cell_masks(valid: np.ndarray) -> np.ndarray:
-    """Per cell of the pose grid, the bit mask of the slots valid at one of its 8 corners.
+    """Per cell of the pose grid, the two bit masks of the packed table's cell block.
 
-    ``valid`` (nty, nroll, nyaw, nslot) bool. Returns float64 (max(nty-1, 1), ...) holding the
-    integer mask (a length-one axis has one cell, its node).
+    ``valid`` (nty, nroll, nyaw, nslot) uint8 codes (`lookup.format.VALID_CONTACT` = 1: a
+    contact, `VALID_CONTINUED` = 2: values continued from one, 0: nothing). Returns float64
+    (max(nty-1, 1), ..., 2) holding the integer masks (a length-one axis has one cell, its
+    node): word 0 the slots with a contact at one of the 8 corners, word 1 those of them
+    without a contact at all 8. Raises ValueError where a slot of word 0 has no values at a
+    corner (a table whose slots were not continued).
     """
-    v = np.asarray(valid, dtype=bool)
+    v = np.asarray(valid)
     if v.shape[3] > MAX_SLOTS:
         raise ValueError(f"{v.shape[3]} slots: the packed table holds at most {MAX_SLOTS}")
+    some, every, held = v == 1, v == 1, v != 0
     for ax in range(3):
         if v.shape[ax] > 1:
-            lo = np.take(v, range(v.shape[ax] - 1), axis=ax)
-            hi = np.take(v, range(1, v.shape[ax]), axis=ax)
-            v = lo | hi
+            def pair(a, ax=ax):
+                return (np.take(a, range(a.shape[ax] - 1), axis=ax),
+                        np.take(a, range(1, a.shape[ax]), axis=ax))
+            lo, hi = pair(some)
+            some = lo | hi
+            lo, hi = pair(every)
+            every = lo & hi
+            lo, hi = pair(held)
+            held = lo & hi
+    if np.any(some & ~held):
+        raise ValueError("pose table: a slot holds a contact at a corner of a cell but no "
+                         "values at another (its fields were not continued: rebuild the table)")
     bits = (1 << np.arange(v.shape[3], dtype=np.int64))
-    return (v.astype(np.int64) * bits).sum(axis=3).astype(np.float64)
+    return np.stack([(some.astype(np.int64) * bits).sum(axis=3),
+                     ((some & ~every).astype(np.int64) * bits).sum(axis=3)],
+                    axis=-1).astype(np.float64)
 
 
 def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
@@ -135,7 +156,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          kalker_log_ab: np.ndarray, kalker_c: np.ndarray) -> np.ndarray:
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
-    ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) bool,
+    ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) codes
+    (`cell_masks`; a bool array: every True a contact),
     ``F`` (nab, ns, nt, nsigma, 3), held as float32 (rounded to nearest: 6e-8 relative, four
     orders below the table's own interpolation and FASTSIM errors; half the bytes a random
     creep query reads); axes increasing; ``creep_scale`` c of s = m/(m + c); ``G`` shear
@@ -157,11 +179,13 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         raise ValueError(f"creep F {np.shape(F)}, axes give {(nab, ns, nt, nsig, CREEP_NOUT)}")
     if ns < 2 or nt < 2 or nsig < 2:
         raise ValueError("the creep axes s, t, sigma need two nodes at least")
-    valid = np.asarray(valid, dtype=bool)
-    if np.any(valid & (values[..., P_K] == 0.0)):
-        raise ValueError("pose k_hertz = 0 where valid: the packed block marks empty slots so")
+    valid = np.asarray(valid).astype(np.uint8)
+    held = valid != 0
+    if np.any(held & ~(values[..., P_K] > 0.0)):
+        raise ValueError("pose k_hertz <= 0 or NaN where valid: the packed block marks empty "
+                         "slots with 0")
     rec_a = values[..., :RECORD_A].copy()  # a slot's fields the forces read and its flag
-    rec_a[..., P_K] = np.where(valid, values[..., P_K], 0.0)
+    rec_a[..., P_K] = np.where(held, values[..., P_K], 0.0)
     rec_b = np.zeros(values.shape[:4] + (RECORD_B,))
     rec_b[..., :NFIELD - RECORD_A] = values[..., RECORD_A:]
     F = np.asarray(F, dtype=np.float64)
@@ -205,7 +229,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``,
     ``records_a``, ``records_b``, ``F_paired`` (float32) and ``kalker`` (n, 4)); ``values`` (the
-    pose fields of both record blocks), ``valid`` (k_hertz != 0), ``F`` (float32, from
+    pose fields of both record blocks), ``held`` (k_hertz != 0: a contact or values continued
+    from one), ``F`` (float32, from
     ``F_paired``), ``kalker_log_ab`` and ``kalker_c`` (n, 3) are new arrays."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
@@ -214,7 +239,7 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     shapes = {
         "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
         "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
-        "cells": tuple(max(m - 1, 1) for m in p3),
+        "cells": tuple(max(m - 1, 1) for m in p3) + (CELL_WORDS,),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
         "F_paired": (n["ab"], n["s"], n["t"] - 1, n["sigma"], 2, CREEP_NOUT),
         "kalker": (int(pk[H_NK]), KALKER_RECORD),
@@ -232,7 +257,7 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     fp = out["F_paired"]
     out["F"] = np.concatenate([fp[:, :, :, :, 0], fp[:, :, -1:, :, 1]], axis=2)
     a, b = out["records_a"], out["records_b"]
-    out["valid"] = a[..., P_K] != 0.0
+    out["held"] = a[..., P_K] != 0.0
     out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
     nk = out["kalker"].shape[0]
     out["kalker_log_ab"] = pk[H_KX0] + np.arange(nk) / pk[H_KINVH]
@@ -302,7 +327,8 @@ def pose_spans_ok(pk):
             & (nroll < lim) & (nyaw < lim) & (nslot <= MAX_SLOTS)
             & _span(pk, H_TY, nty, length) & _span(pk, H_ROLL, nroll, length)
             & _span(pk, H_YAW, nyaw, length) & _span(pk, H_A, nodes * RECORD_A, length)
-            & _span(pk, H_B, nodes * RECORD_B, length) & _span(pk, H_CELLS, cells, length))
+            & _span(pk, H_B, nodes * RECORD_B, length)
+            & _span(pk, H_CELLS, CELL_WORDS * cells, length))
 
 
 @numba.njit(cache=True, inline="always")

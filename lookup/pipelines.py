@@ -56,6 +56,7 @@ from lookup.layout import (
     C_FX,
     C_FY,
     C_MZ,
+    CELL_WORDS,
     CREEP_NOUT,
     CREEP_PAIR,
     H_A,
@@ -71,6 +72,7 @@ from lookup.layout import (
     O_FY,
     O_MZ,
     O_N,
+    P_MARGIN,
     RECORD_A,
     RECORD_B,
     check_creep_layout,
@@ -215,7 +217,8 @@ def _pose_prefetch_records(pk, cells, r, nf):
     """Prefetch the records at the 8 corners of the slots in the mask of the pose cell in entry
     ``r`` of the ring's ``cells`` (the mask is read from the cache after `_locate_ahead`): block
     A, and block B too when ``nf`` > RECORD_A."""
-    mask = cell_mask(pk, cells[r, _CELL_FLAT])
+    mask = cell_mask(pk, cells[r, _CELL_FLAT], 0)
+    partial = cell_mask(pk, cells[r, _CELL_FLAT], 1) if mask else 0
     node, s0, s1, s2 = pose_steps(pk, cells[r, _CELL_I0], cells[r, _CELL_I1],
                                   cells[r, _CELL_I2])
     nslot = int(pk[H_NSLOT])
@@ -227,6 +230,9 @@ def _pose_prefetch_records(pk, cells, r, nf):
         if nf > RECORD_A:
             _prefetch_corners(pk, int(pk[H_B]) + s * RECORD_B, nslot * RECORD_B, node, s0, s1,
                               s2, RECORD_B)
+        elif (partial >> s) & 1:  # the fold margin, in block B
+            _prefetch_corners(pk, int(pk[H_B]) + s * RECORD_B + (P_MARGIN - RECORD_A),
+                              nslot * RECORD_B, node, s0, s1, s2, 1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -271,7 +277,7 @@ def _locate_ahead(pk, ty, roll, yaw, right, cells, fracs, flags, i):
     fracs[r, _FRAC_ROLL] = t1
     fracs[r, _FRAC_YAW] = t2
     flags[r] = o
-    prefetch(pk, int(pk[H_CELLS]) + c)  # the mask, the first thing `pose_blend` reads
+    prefetch(pk, int(pk[H_CELLS]) + CELL_WORDS * c)  # the masks, what `pose_blend` reads first
 
 
 @numba.njit(cache=True, inline="always")

@@ -17,9 +17,9 @@ Fy, Mz are those of the mirrored left pair with the sign changed; gamma is the m
 left  (Fy_track, Fz_track) = Fy (cos g, sin g) + N (-sin g, cos g),
 right (Fy_track, Fz_track) = Fy (cos g, -sin g) + N (sin g, cos g).
 
-Interpolation: trilinear per slot over valid corners, a slot is valid where the weight of its
-valid corners is >= 1/2, or, where no slot reaches 1/2 (a contact changing slot inside a cell),
-the slot of largest weight (values re-weighted over those corners; two contacts never blended);
+Interpolation: trilinear per slot (its values continued onto the corners of a cell where its
+contact does not exist), a slot is valid where its interpolated fold margin is >= 0, or, where
+no slot is, the slot of largest margin (two contacts never blended);
 creep table quadrilinear with the symmetries (`lookup.interp`). Both are exact at nodes; the
 runtime holds the creep forces in float32 (half the memory traffic of a random query), so its
 nodes are the file's values rounded to float32 (2**-24 relative, far below the table's
@@ -225,15 +225,18 @@ class Table:
         values = np.ascontiguousarray(
             np.stack([arrays[p(n)] for n in fmt.POSE_FIELD_NAMES], axis=-1), dtype=np.float64
         )
-        used = ("gap", "gamma", "a1", "b1", "k_hertz")
-        on = valid != 0
+        if not np.isin(valid, (fmt.VALID_NONE, fmt.VALID_CONTACT, fmt.VALID_CONTINUED)).all():
+            raise TableError(f"{where}: pose/valid holds codes other than 0, 1, 2")
+        used = ("gap", "gamma", "a1", "b1", "k_hertz", "margin")
+        on = valid != fmt.VALID_NONE
         for name in used:
             v = values[..., fmt.POSE_FIELD_INDEX[name]][on]
-            bad = ~np.isfinite(v) if name in ("gap", "gamma") else ~(np.isfinite(v) & (v > 0))
+            signed = name in ("gap", "gamma", "margin")
+            bad = ~np.isfinite(v) if signed else ~(np.isfinite(v) & (v > 0))
             if bad.any():
                 raise TableError(
-                    f"{where}: pose/{name} holds {np.count_nonzero(bad)} non-finite or "
-                    "non-positive values where pose/valid = 1"
+                    f"{where}: pose/{name} holds {np.count_nonzero(bad)} non-finite"
+                    f"{'' if signed else ' or non-positive'} values where pose/valid is 1 or 2"
                 )
         self.nslot = valid.shape[3]
         self.log_ab = _check_axis("creep/log_ab", arrays[c("log_ab")], where)
@@ -261,11 +264,15 @@ class Table:
             raise TableError(f"{where}: material G = {self.G!r} Pa must be positive")
         if self.nslot > layout.MAX_SLOTS:
             raise TableError(f"{where}: {self.nslot} slots, the runtime holds {layout.MAX_SLOTS}")
-        self._pk = layout.pack(self.ty, self.roll, self.yaw, values, valid != 0, self.log_ab,
-                                self.s, self.t, self.sigma, F, self.creep_scale, self.G,
-                                self.kalker_log_ab, self.kalker_c)
+        try:
+            self._pk = layout.pack(self.ty, self.roll, self.yaw, values, valid, self.log_ab,
+                                   self.s, self.t, self.sigma, F, self.creep_scale, self.G,
+                                   self.kalker_log_ab, self.kalker_c)
+        except ValueError as e:
+            raise TableError(f"{where}: {e}") from None
         parts = layout.unpack(self._pk)
-        self.pose_valid: np.ndarray = parts["valid"]  # (ty, roll, yaw, slot) bool
+        #: (ty, roll, yaw, slot) bool: the slot holds a contact at the node
+        self.pose_valid: np.ndarray = valid == fmt.VALID_CONTACT
         self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, as in the block
 
     @property

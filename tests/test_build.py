@@ -77,10 +77,11 @@ def test_kalker_group_spans_every_contact_and_holds_kalkers_coefficients(tiny_ta
     arr = _arrays(tiny_table)
     x = arr["kalker/log_ab"]
     assert np.allclose(np.diff(x), x[1] - x[0], rtol=1e-9, atol=0)
-    valid = arr["pose/valid"] != 0
+    held = arr["pose/valid"] != fmt.VALID_NONE  # contacts and values continued from them
+    assert x[0] <= min(np.log(arr["pose/a_over_b"][held]).min(), arr["creep/log_ab"][0])
+    assert x[-1] >= max(np.log(arr["pose/a_over_b"][held]).max(), arr["creep/log_ab"][-1])
+    valid = arr["pose/valid"] == fmt.VALID_CONTACT
     lab = np.log(arr["pose/a_over_b"][valid])
-    assert x[0] <= min(lab.min(), arr["creep/log_ab"][0])
-    assert x[-1] >= max(lab.max(), arr["creep/log_ab"][-1])
     c = creep_coefficients(np.exp(x), Material().nu)
     for name in ("c11", "c22", "c23"):
         np.testing.assert_array_equal(arr[f"kalker/{name}"], getattr(c, name))
@@ -103,7 +104,7 @@ def test_node_values_equal_direct_path(tiny_table):
     single = pose_contacts(w, r, ty[[i]], roll[[j]], yaw[[k]], Placement(), Material())
     for name in ("gap", "y_wheel", "gamma", "r", "a1", "b1", "k_hertz", "c11", "c23"):
         stored = arr[f"pose/{name}"][i, j, k]
-        stored = np.sort(stored[np.isfinite(stored)])
+        stored = np.sort(stored[arr["pose/valid"][i, j, k] == fmt.VALID_CONTACT])
         for d, exact in ((line[name][i], True), (single[name][0], False)):
             d = np.sort(d[np.isfinite(d)])
             if exact:

@@ -3,6 +3,7 @@
 import numba
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from lookup import layout
 from lookup._intrinsics import blend_pairs, blend_rows, borrow, lowest_bit
@@ -12,7 +13,11 @@ from lookup.format import POSE_FIELD_INDEX
 def _parts(rng, shape=(5, 4, 1), nslot=3):
     ty, roll, yaw = (np.sort(rng.uniform(-1, 1, n)) for n in shape)
     values = rng.normal(size=shape + (nslot, layout.NFIELD))
-    valid = rng.random(shape + (nslot,)) < 0.3
+    k = POSE_FIELD_INDEX["k_hertz"]
+    values[..., k] = np.abs(values[..., k]) + 0.1
+    real = rng.random(shape + (nslot,)) < 0.3
+    near = ndimage.binary_dilation(real, structure=np.ones((3, 3, 3, 1), bool))
+    valid = np.where(real, 1, np.where(near, 2, 0)).astype(np.uint8)  # contacts, continued
     log_ab = np.linspace(-1.0, 1.0, 3)
     s, t, sigma = np.linspace(0, 1, 4), np.linspace(0, 1, 3), np.linspace(-1, 1, 5)
     F = rng.normal(size=(3, 4, 3, 5, 3))
@@ -28,12 +33,13 @@ def test_pack_unpack_round_trip_and_read_only():
     got = layout.unpack(pk)
     p["F"] = p["F"].astype(np.float32)  # the block holds the creep forces in float32
     k = POSE_FIELD_INDEX["k_hertz"]
-    p["values"][..., k][~p["valid"]] = 0.0  # the block marks an empty slot by k_hertz = 0
+    p["values"][..., k][p["valid"] == 0] = 0.0  # the block marks an empty slot by k_hertz = 0
+    np.testing.assert_array_equal(got["held"], p.pop("valid") != 0)
     for name, want in p.items():
         if name == "kalker_log_ab":  # rebuilt from the first node and 1/step
             np.testing.assert_allclose(got[name], want, rtol=0, atol=1e-15)
             continue
-        np.testing.assert_array_equal(got[name] != 0 if name == "valid" else got[name], want)
+        np.testing.assert_array_equal(got[name], want)
     assert got["F"].dtype == np.float32
     # t paired: at t cell j, nodes j and j + 1 side by side
     np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 0], p["F"][:, :, :-1])
@@ -47,13 +53,18 @@ def test_pack_unpack_round_trip_and_read_only():
 
 
 def test_cell_masks_are_the_slots_at_the_eight_corners():
+    """Word 0: the slots with a contact at a corner; word 1: those of them without one at
+    every corner (the cells where the kernels read the fold margin)."""
     p = _parts(np.random.default_rng(2))
     v = p["valid"]
     masks = layout.cell_masks(v)
-    assert masks.shape == (4, 3, 1)  # a length-one yaw axis has one cell, its node
+    assert masks.shape == (4, 3, 1, layout.CELL_WORDS)  # a length-one yaw axis: one cell
+    assert np.count_nonzero(masks[..., 1]) > 0
     for i0, i1 in np.ndindex(4, 3):
-        corners = v[i0:i0 + 2, i1:i1 + 2, 0].reshape(-1, v.shape[3]).any(axis=0)
-        assert int(masks[i0, i1, 0]) == sum(1 << s for s in np.flatnonzero(corners))
+        corners = v[i0:i0 + 2, i1:i1 + 2, 0].reshape(-1, v.shape[3]) == 1
+        some, every = corners.any(axis=0), corners.all(axis=0)
+        assert int(masks[i0, i1, 0, 0]) == sum(1 << s for s in np.flatnonzero(some))
+        assert int(masks[i0, i1, 0, 1]) == sum(1 << s for s in np.flatnonzero(some & ~every))
 
 
 def test_pack_refuses_inconsistent_parts():
@@ -63,8 +74,13 @@ def test_pack_refuses_inconsistent_parts():
         layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
     p["values"][0, 0, 0, 0, POSE_FIELD_INDEX["k_hertz"]] = 0.0
-    p["valid"][0, 0, 0, 0] = True
-    with pytest.raises(ValueError, match="k_hertz = 0 where valid"):
+    p["valid"][0, 0, 0, 0] = 1
+    with pytest.raises(ValueError, match="k_hertz <= 0 or NaN where valid"):
+        layout.pack(**p, creep_scale=3.0, G=8e10)
+    p = _parts(np.random.default_rng(3))
+    p["valid"][1, 1, 0, 0] = 1
+    p["valid"][2, 2, 0, 0] = 0  # a corner of a cell with a contact, without continued values
+    with pytest.raises(ValueError, match="were not continued"):
         layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
     p["F"][1, 2, 0, 3, 1] = 1e39  # finite in float64, not in the block's float32

@@ -25,7 +25,8 @@ TY = np.array([-0.01, -0.004, 0.0, 0.003, 0.01])  # non-uniform: bisection path
 ROLL = np.array([-0.002, 0.0, 0.002])  # uniform: direct index path
 YAW = np.array([-0.01, 0.0, 0.01])
 NSLOT = 2
-TY_FLANGE = 0.003  # slot 1 exists for ty >= TY_FLANGE only
+TY_FLANGE = 0.003  # slot 1 holds a contact at the nodes ty >= TY_FLANGE only
+TY_FOLD = 0.0012  # ... and between nodes where ty >= TY_FOLD (its fold margin crosses 0 there)
 LOG_AB = np.log(np.array([0.25, 0.5, 1.0, 2.0, 4.0]))
 CS = np.linspace(0.0, 1.0, 5)
 CT = np.linspace(0.0, 1.0, 4)
@@ -69,6 +70,10 @@ def pose_field(name, slot, ty, roll, yaw):
         if slot == 0:
             return np.zeros(np.broadcast(ty, roll, yaw).shape)
         return 2e-5 * (1.5 - np.asarray(ty) / 0.01) + 1e-6 * trilinear_shape(ty, roll, yaw)
+    if name == "margin":
+        if slot == 0:
+            return 1e-3 * (1.0 + 0.1 * trilinear_shape(ty, roll, yaw))
+        return 0.01 * (np.broadcast_arrays(ty, roll, yaw)[0] - TY_FOLD)
     (b0, b1), rel = BASE[name]
     base = b0 if slot == 0 else b1
     return base * (1.0 + rel * trilinear_shape(ty, roll, yaw))
@@ -142,7 +147,9 @@ def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, cr
     w.require_array("pose/slot", (NSLOT,), "i8", (NSLOT,), ("slot",), "1", "slot")
     w.write("pose/slot", (slice(None),), np.arange(NSLOT))
     valid = np.ones(T.shape + (NSLOT,), dtype=np.uint8)
-    valid[..., 1] = T >= TY_FLANGE
+    # slot 1: contacts at ty >= TY_FLANGE, its fields continued onto the cell's lower corners
+    valid[..., 1] = np.where(T >= TY_FLANGE, fmt.VALID_CONTACT,
+                             np.where(T >= 0.0, fmt.VALID_CONTINUED, fmt.VALID_NONE))
     chunks = (2, 2, 3, NSLOT)
     for name, spec in fmt.POSE_FIELDS.items():
         fn = pose_override.get(name, lambda s, T, R, Y, n=name: pose_field(n, s, T, R, Y))
@@ -286,25 +293,28 @@ def test_trilinear_fields_are_exact_between_nodes(table):
     for name in fmt.POSE_FIELD_NAMES:
         np.testing.assert_allclose(geo[name][:, 0], pose_field(name, 0, t, r, y),
                                    rtol=1e-13, atol=1e-18, err_msg=name)
-    full = t >= TY_FLANGE
-    np.testing.assert_allclose(geo["gamma"][full, 1], pose_field("gamma", 1, t, r, y)[full],
-                               rtol=1e-13)
+    full = t >= TY_FOLD
+    np.testing.assert_array_equal(geo["valid"][:, 1], full)
+    for name in fmt.POSE_FIELD_NAMES:
+        np.testing.assert_allclose(geo[name][full, 1], pose_field(name, 1, t, r, y)[full],
+                                   rtol=1e-13, atol=1e-18, err_msg=name)
 
 
-def test_mask_half_weight_rule_and_no_blending(table):
-    """In the cell [0, TY_FLANGE] slot 1 exists at its upper face only: the slot is valid
-    where the upper face's weight t >= 1/2, and its values are the upper face's (re-weighted),
-    never mixed with the NaN/absent lower corners."""
+def test_fold_margin_decides_a_slot_inside_its_cell(table):
+    """In the cell [0, TY_FLANGE] slot 1 holds a contact at its upper face only, its fields
+    continued onto the lower corners: the slot is valid exactly where its interpolated fold
+    margin is >= 0 (ty >= TY_FOLD), there with the trilinear values of all 8 corners, and NaN
+    below."""
     rng = np.random.default_rng(2)
     n = 400
     t = rng.uniform(0.0, TY_FLANGE, n)
     _, r, y = random_poses(rng, n)
     geo = table.geometry(t, r, y)
-    weight = t / TY_FLANGE
-    np.testing.assert_array_equal(geo["valid"][:, 1], weight >= 0.5)
+    np.testing.assert_array_equal(geo["valid"][:, 1], t >= TY_FOLD)
     on = geo["valid"][:, 1]
-    for name in ("gamma", "a1", "y_contact", "gap"):
-        want = pose_field(name, 1, np.full(n, TY_FLANGE), r, y)
+    assert 0 < on.sum() < n
+    for name in ("gamma", "a1", "y_contact", "gap", "k_hertz"):
+        want = pose_field(name, 1, t, r, y)
         np.testing.assert_allclose(geo[name][on, 1], want[on], rtol=1e-13, err_msg=name)
         assert np.isnan(geo[name][~on, 1]).all()
 

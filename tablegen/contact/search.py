@@ -95,6 +95,10 @@ class Contacts:
         the contact (its normal's inclination to the axle; = γ at zero roll): the exact normal
         curvature of the rolling circle by Meusnier's theorem.
     B: 1/m, transverse relative curvature ½ (1/R_wheel + 1/R_rail).
+    depth: m, depth of the minimum below its barrier, the lower of the gap maxima between it
+        and its neighbour candidates (exact like the minimum; inf for a lone candidate). It
+        goes to zero where the minimum folds away (merges with that maximum: a contact jump),
+        like (distance to the fold)^1.5, and is continuous where the lowest candidate changes.
     hertz_ok: 1/R_wheel + 1/R_rail > 0 (a Hertzian contact centre is possible, Fig. 4.6).
     dz: m, vertical shift of the wheelset centre from its nominal height (axle at r0 above the
         wheel's taping-line circle at the centred pose) at which the wheel first touches the
@@ -114,6 +118,7 @@ class Contacts:
     R_rail: np.ndarray
     A: np.ndarray
     B: np.ndarray
+    depth: np.ndarray
     hertz_ok: np.ndarray
     dz: float
     status: str
@@ -126,7 +131,7 @@ class Contacts:
 
 
 _FIELDS = ("gap", "y_wheel", "y_rail", "y", "z", "x", "gamma", "r", "R_wheel", "R_rail",
-           "A", "B")
+           "A", "B", "depth")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -145,7 +150,7 @@ def _rail_height(Y, j, rY, rZ, rS):
 
 
 @numba.njit(cache=True)
-def _insert(gap, lo, hi, flat, nc, g, a, b, f):
+def _insert(gap, lo, hi, flat, bar, nc, g, a, b, f, m):
     """Keep the len(gap) lowest candidates, sorted by gap; returns the new count."""
     cap = gap.size
     if nc == cap and g >= gap[cap - 1]:
@@ -157,11 +162,13 @@ def _insert(gap, lo, hi, flat, nc, g, a, b, f):
             lo[pos] = lo[pos - 1]
             hi[pos] = hi[pos - 1]
             flat[pos] = flat[pos - 1]
+            bar[pos] = bar[pos - 1]
         pos -= 1
     gap[pos] = g
     lo[pos] = a
     hi[pos] = b
     flat[pos] = f
+    bar[pos] = m
     return min(nc + 1, cap)
 
 
@@ -186,13 +193,24 @@ def _prominence(g, p, q, a, b):
 
 
 @numba.njit(cache=True)
+def _barrier(g, lo, hi):
+    """Index of the highest sample of g[lo..hi]."""
+    at = lo
+    for i in range(lo + 1, hi + 1):
+        if g[i] > g[at]:
+            at = i
+    return at
+
+
+@numba.njit(cache=True)
 def _coarse_minima(s, rho, drho, wheel_y0, r0, rY, rZ, rS, ty, roll, yaw, tol, min_depth,
-                   cand_gap, cand_lo, cand_hi, cand_flat, count, status):
+                   cand_gap, cand_lo, cand_hi, cand_flat, cand_bar, count, status):
     """Sampled gap minima for every pose.
 
     Outputs per pose k: the ``cand_gap.shape[1]`` lowest interior minima of prominence
-    ``min_depth`` or more (sampled gap, bracket sample indices lo < hi, flat-run flag), their
-    count and the pose status (module docstring).
+    ``min_depth`` or more (sampled gap, bracket sample indices lo < hi, flat-run flag, sample
+    index of the barrier towards the neighbour contacts or -1), their count and the pose
+    status (module docstring).
     """
     n = s.size
     m = rY.size
@@ -201,6 +219,7 @@ def _coarse_minima(s, rho, drho, wheel_y0, r0, rY, rZ, rS, ty, roll, yaw, tol, m
     mq = np.empty(n, dtype=np.int64)
     ma = np.empty(n, dtype=np.int64)
     mb = np.empty(n, dtype=np.int64)
+    keep = np.empty(n, dtype=np.bool_)
     for k in range(ty.size):
         cr, sr = np.cos(roll[k]), np.sin(roll[k])
         cy, sy = np.cos(yaw[k]), np.sin(yaw[k])
@@ -244,12 +263,29 @@ def _coarse_minima(s, rho, drho, wheel_y0, r0, rY, rZ, rS, ty, roll, yaw, tol, m
                     best_edge = min(best_edge, g[p])
                 p = q + 1
             i = b + 1
+        for m_ in range(nm):
+            keep[m_] = _prominence(g, mp[m_], mq[m_], ma[m_], mb[m_]) >= min_depth
         nc = 0
         for m_ in range(nm):
+            if not keep[m_]:
+                continue
             p, q = mp[m_], mq[m_]
-            if _prominence(g, p, q, ma[m_], mb[m_]) >= min_depth:
-                nc = _insert(cand_gap[k], cand_lo[k], cand_hi[k], cand_flat[k], nc,
-                             g[p], p - 1, q + 1, q - p >= 2)
+            # the barrier: the lower of the gap maxima between this contact and its neighbour
+            # contacts in the run (its depth is continuous when the lowest contact changes)
+            at = -1
+            j = m_ - 1
+            while j >= 0 and not keep[j]:
+                j -= 1
+            if j >= 0 and ma[j] == ma[m_]:
+                at = _barrier(g, mq[j], p)
+            j = m_ + 1
+            while j < nm and not keep[j]:
+                j += 1
+            if j < nm and ma[j] == ma[m_]:
+                r = _barrier(g, q, mp[j])
+                at = r if at < 0 or g[r] < g[at] else at
+            nc = _insert(cand_gap[k], cand_lo[k], cand_hi[k], cand_flat[k], cand_bar[k], nc,
+                         g[p], p - 1, q + 1, q - p >= 2, at)
         count[k] = nc
         if not any_valid:
             status[k] = 1
@@ -387,6 +423,28 @@ class PairGeometry:
             s[kink] = np.where(res.success, res.x, s_mid[kink])
         return s
 
+    def _depth(self, bar, gap, ty, cr, sr, cy, sy) -> np.ndarray:
+        """Exact depth (m) of minima of exact gap ``gap`` below their barrier, the maximum of
+        the gap at sample ``bar`` refined like the minima (inf where ``bar`` < 0)."""
+        out = np.full(bar.shape, np.inf)
+        on = bar >= 0
+        if not on.any():
+            return out
+        s = self._s
+        b = bar[on]
+        args = tuple(a[on] for a in (ty, cr, sr, cy, sy))
+        lo, hi = s[np.maximum(b - 1, 0)], s[np.minimum(b + 1, s.size - 1)]
+        x = s[b].copy()
+        h_lo = self._slope_mismatch(lo, *args)
+        h_hi = self._slope_mismatch(hi, *args)
+        root = np.sign(h_lo) * np.sign(h_hi) < 0
+        if root.any():
+            res = elementwise.find_root(self._slope_mismatch, (lo[root], hi[root]),
+                                        args=tuple(a[root] for a in args), maxiter=100)
+            x[root] = np.where(res.success, res.x, x[root])
+        out[on] = np.maximum(self._gap(x, *args) - gap[on], 0.0)
+        return out
+
     def _evaluate(self, s, ty, cr, sr, cy, sy) -> dict[str, np.ndarray]:
         """All contact quantities at refined stations s (nominal height; raw gap)."""
         w = self.wheel
@@ -420,11 +478,12 @@ class PairGeometry:
         cand_lo = np.zeros((npose, cap), dtype=np.int64)
         cand_hi = np.zeros((npose, cap), dtype=np.int64)
         cand_flat = np.zeros((npose, cap), dtype=np.bool_)
+        cand_bar = np.full((npose, cap), -1, dtype=np.int64)
         count = np.zeros(npose, dtype=np.int64)
         status = np.zeros(npose, dtype=np.int64)
         _coarse_minima(self._s, self._rho, self._drho, self.wheel_y0, self.r0, self._rY,
                        self._rZ, self._rS, ty, roll, yaw, _PLATEAU_TOL, self.min_depth,
-                       cand_gap, cand_lo, cand_hi, cand_flat, count, status)
+                       cand_gap, cand_lo, cand_hi, cand_flat, cand_bar, count, status)
         has = np.arange(cap)[None, :] < count[:, None]
         kk, cc = np.nonzero(has)
         s = self._s
@@ -435,6 +494,7 @@ class PairGeometry:
         cy, sy = np.cos(yaw[kk]), np.sin(yaw[kk])
         s_ref = self._refine(s[lo], s[hi], s_mid, flat, ty[kk], cr, sr, cy, sy)
         vals = self._evaluate(s_ref, ty[kk], cr, sr, cy, sy)
+        vals["depth"] = self._depth(cand_bar[kk, cc], vals["gap"], ty[kk], cr, sr, cy, sy)
         return _assemble(vals, kk, cc, npose, cap, mc, status, self.sample_step)
 
     def search(self, ty: float, roll: float = 0.0, yaw: float = 0.0,

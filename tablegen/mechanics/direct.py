@@ -15,7 +15,7 @@ import numpy as np
 
 from lookup.physics import share_load
 from tablegen.contact.placement import Placement
-from tablegen.contact.search import search_batch
+from tablegen.contact.search import MIN_DEPTH, search_batch
 from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim
 from tablegen.mechanics.hertz import E_STEEL, NU_STEEL, hertz, hertz_constants
 from tablegen.mechanics.kalker import creep_coefficients
@@ -61,6 +61,16 @@ def contact_properties(A: np.ndarray, B: np.ndarray, hertz_ok: np.ndarray,
 
 
 _SEARCH_TO_TABLE = {"y": "y_contact", "z": "z_contact", "x": "x_contact"}
+DEPTH_CAP = 1e-3
+"""Depths (m) beyond this count as this in the fold margin: a lone contact has depth inf."""
+
+
+def fold_margin(depth: np.ndarray) -> np.ndarray:
+    """The pose table's ``margin`` (m^(2/3)) of contacts of depth ``depth`` (m, the search's
+    depth below the barrier): min(depth, DEPTH_CAP)^(2/3) - MIN_DEPTH^(2/3). Where a gap
+    minimum folds away its depth falls like (distance to the fold)^1.5, so the margin falls
+    linearly, through zero where the search stops finding the contact."""
+    return np.minimum(depth, DEPTH_CAP) ** (2.0 / 3.0) - MIN_DEPTH ** (2.0 / 3.0)
 
 
 def pose_contacts(wheel: Profile, rail: Profile, ty: np.ndarray, roll: np.ndarray,
@@ -77,6 +87,7 @@ def pose_contacts(wheel: Profile, rail: Profile, ty: np.ndarray, roll: np.ndarra
     out = {_SEARCH_TO_TABLE.get(k, k): np.asarray(res[k], dtype=float)
            for k in ("gap", "y_wheel", "y_rail", "y", "z", "x", "gamma", "r", "A", "B",
                      "R_wheel", "R_rail")}
+    out["margin"] = fold_margin(np.asarray(res["depth"], dtype=float))
     ok = np.asarray(res["hertz_ok"], dtype=bool) & np.isfinite(out["gap"])
     for v in out.values():
         v[~ok] = np.nan

@@ -25,6 +25,7 @@ import numpy as np
 from lookup import format as fmt
 from lookup.similarity import creep_from_coordinates
 from tablegen.contact.placement import Placement
+from tablegen.contact.search import PairGeometry
 from tablegen.extras import require
 from tablegen.mechanics.direct import Material, pose_contacts
 from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_batch
@@ -39,7 +40,7 @@ from tablegen.table.output import (
     read_creep_cache,
     work_dir,
 )
-from tablegen.table.slots import assign_slots, scatter_to_slots
+from tablegen.table.slots import assign_slots, continue_slots, scatter_to_slots
 from tablegen.table.writer import TableWriter
 
 SIGN_CONVENTION = (
@@ -433,7 +434,14 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
                 for name in fmt.POSE_FIELDS:
                     raw[name][:, j, k, :] = z[name]
                 dz[:, j, k] = z["dz"]
-    slots = assign_slots(raw["y_wheel"], raw["y_rail"])
+    geom = PairGeometry(config.wheel, config.rail, config.placement)
+
+    def probe(ty, roll, yaw):
+        r = geom.search_batch(ty, roll, yaw, mc)
+        return r["y_wheel"], r["y_rail"]
+
+    slots = assign_slots(raw["y_wheel"], raw["y_rail"], probe=probe,
+                         axes=(axes["ty"], axes["roll"], axes["yaw"]))
     nslots = int(slots.max()) + 1 if np.any(slots >= 0) else 1
 
     w = TableWriter.create(out, fmt=fmt_name, force=True,
@@ -443,10 +451,14 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
     for name, values in {**axes, "slot": np.arange(nslots)}.items():
         _put(w, fmt.pose_path(name), fmt.POSE_COORDS[name], values)
     slotted = {name: scatter_to_slots(raw[name], slots, nslots) for name in fmt.POSE_FIELDS}
+    valid = np.isfinite(slotted["y_wheel"])
+    slotted["margin"][valid] = np.maximum(slotted["margin"][valid], 0.0)
+    continued = continue_slots(slotted, valid)
     for name, spec in fmt.POSE_FIELDS.items():
         _put(w, fmt.pose_path(name), spec, slotted[name], chunks)
-    valid = np.isfinite(slotted["y_wheel"])
-    _put(w, fmt.pose_path("valid"), fmt.POSE_VALID, valid, chunks)
+    code = np.where(valid, fmt.VALID_CONTACT, np.where(continued, fmt.VALID_CONTINUED,
+                                                       fmt.VALID_NONE))
+    _put(w, fmt.pose_path("valid"), fmt.POSE_VALID, code, chunks)
     _put(w, fmt.pose_path("dz"), fmt.POSE_DZ, dz, chunks[:3])
 
     ax = config.creep.axes()
@@ -455,9 +467,10 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
         _put(w, fmt.creep_path(name), spec, ax[name])
     _put(w, fmt.creep_path("F"), fmt.CREEP_F, F, (1,) + F.shape[1:])
 
-    # c_ij over ln(a/b), spanning the creep axis and every contact of the pose table (whose
-    # interpolated a1/b1 lie between the corners' values, so the forces never leave it)
-    lab = np.log(slotted["a_over_b"][valid])
+    # c_ij over ln(a/b), spanning the creep axis and every contact of the pose table and the
+    # values continued from them (an interpolated a1/b1 lies between the corners' values, so
+    # the forces never leave it)
+    lab = np.log(slotted["a_over_b"][valid | continued])
     x, cij = coefficient_table(min(ax["log_ab"][0], lab.min(initial=np.inf)),
                                max(ax["log_ab"][-1], lab.max(initial=-np.inf)), config.material.nu)
     _put(w, fmt.kalker_path("log_ab"), fmt.KALKER_COORD, x)

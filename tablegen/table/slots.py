@@ -5,16 +5,19 @@ The contact search returns, at every pose, its candidates in wheel-position orde
 appears or vanishes (contact jumps, two-point contact). Instead each candidate is linked to its
 counterpart at the neighbouring poses (along ty, roll and yaw) when their wheel and rail positions
 are within ``tol``; the linked sets are the *branches* (connected components, never two
-candidates of one pose). Branches then get slots by greedy colouring: two branches that occur at
-the same pose or at neighbouring poses never share a slot, so a slot interpolated over a grid
-cell always holds one branch. Slot 0 is the branch present at the most poses.
+candidates of one pose). Branches then get slots by greedy colouring: two branches that come
+within two grid steps of each other never share a slot, so a slot interpolated over a grid cell,
+with its values continued onto the corners where its contact does not exist
+(`continue_slots`), always holds one branch. Slot 0 is the branch present at the most poses.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
+from scipy import ndimage
 
 
 def _find(parent: np.ndarray, i: int) -> int:
@@ -24,7 +27,16 @@ def _find(parent: np.ndarray, i: int) -> int:
     return i
 
 
-def assign_slots(y_wheel: np.ndarray, y_rail: np.ndarray, tol: float = 2.0e-3) -> np.ndarray:
+Probe = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""A contact search at poses (ty, roll, yaw) (n,) returning (y_wheel, y_rail) (n, ncand)."""
+
+SUBSTEPS = 8
+"""Sub-steps of a grid edge that `assign_slots` searches where a contact moves too far."""
+
+
+def assign_slots(y_wheel: np.ndarray, y_rail: np.ndarray, tol: float = 2.0e-3,
+                 probe: Probe | None = None, axes: tuple[np.ndarray, ...] | None = None,
+                 far: float = 10e-3) -> np.ndarray:
     """Slot index of every candidate.
 
     Parameters
@@ -34,6 +46,12 @@ def assign_slots(y_wheel: np.ndarray, y_rail: np.ndarray, tol: float = 2.0e-3) -
     tol : m
         Largest jump of (|Δy_wheel| + |Δy_rail|) between neighbouring poses for two candidates to
         be the same physical contact.
+    probe, axes, far :
+        A contact search (`Probe`) and the pose axes (ty, roll, yaw) of the grid. Near a fold a
+        contact moves fast (like the square root of the distance to it): where candidates
+        left unmatched at both ends of a grid edge are within ``far`` (m) of each other, the
+        edge is searched at ``SUBSTEPS`` sub-steps and two candidates are the same contact
+        when a chain of sub-step matches within ``tol`` joins them.
 
     Returns
     -------
@@ -60,6 +78,7 @@ def assign_slots(y_wheel: np.ndarray, y_rail: np.ndarray, tol: float = 2.0e-3) -
 
     yw = y_wheel.reshape(-1, ncand)
     yr = y_rail.reshape(-1, ncand)
+    doubtful = []  # (n0, n1, axis, free candidates at n0, at n1): edges to search in sub-steps
     for axis in range(3):
         lo = [slice(None)] * 3
         hi = [slice(None)] * 3
@@ -74,35 +93,81 @@ def assign_slots(y_wheel: np.ndarray, y_rail: np.ndarray, tol: float = 2.0e-3) -
             cost = np.abs(yw[n0, k0][:, None] - yw[n1, k1][None, :]) + np.abs(
                 yr[n0, k0][:, None] - yr[n1, k1][None, :]
             )
-            for i, j in _greedy_match(cost, tol):
+            matched = _greedy_match(cost, tol)
+            for i, j in matched:
                 union(n0 * ncand + k0[i], n1 * ncand + k1[j])
+            free0 = sorted(set(range(k0.size)) - {i for i, _ in matched})
+            free1 = sorted(set(range(k1.size)) - {j for _, j in matched})
+            if probe is not None and free0 and free1 and cost[np.ix_(free0, free1)].min() < far:
+                doubtful.append((n0, n1, axis, k0[free0], k1[free1]))
+    if doubtful:
+        for a, b in _chain_links(doubtful, yw, yr, grid_shape, axes, probe, tol):
+            union(a, b)
 
     roots = {r: _find(parent, r) for r in members}  # members keys are roots already
     comp_nodes = {r: np.fromiter(members[r], dtype=np.int64) for r in roots}
     order = sorted(comp_nodes, key=lambda r: (-comp_nodes[r].size, r))
 
-    # Neighbourhood occupancy: for each node, the set of colours used by branches at the node or
-    # at any of its face neighbours.
-    used = [set() for _ in range(node_index.size)]
-    neighbours = _face_neighbours(grid_shape)
+    # Colours: two branches whose nodes come within two steps of each other (the 5x5x5 box)
+    # never share a slot: a slot continued onto the nodes around its branch
+    # (`continue_slots`, one box step) then never meets another branch of the same slot.
+    used = np.zeros(grid_shape, dtype=np.int64)  # per node, the bits of the slots there
     slot_of_root: dict[int, int] = {}
     for r in order:
-        nodes = comp_nodes[r]
-        near = set(nodes.tolist())
-        for n in nodes:
-            near.update(neighbours[n])
-        taken: set[int] = set()
-        for n in near:
-            taken |= used[n]
-        s = next(c for c in itertools.count() if c not in taken)
+        idx = np.unravel_index(comp_nodes[r], grid_shape)
+        lo = [max(int(i.min()) - 2, 0) for i in idx]
+        hi = [min(int(i.max()) + 3, n) for i, n in zip(idx, grid_shape, strict=True)]
+        box = tuple(slice(a, b) for a, b in zip(lo, hi, strict=True))
+        mask = np.zeros([b - a for a, b in zip(lo, hi, strict=True)], dtype=bool)
+        mask[tuple(i - a for i, a in zip(idx, lo, strict=True))] = True
+        reach = ndimage.binary_dilation(mask, structure=np.ones((3, 3, 3), bool), iterations=2)
+        taken = int(np.bitwise_or.reduce(used[box][reach], initial=0))
+        s = next(c for c in itertools.count() if not (taken >> c) & 1)
         slot_of_root[r] = s
-        for n in nodes:
-            used[n].add(s)
+        used[idx] |= 1 << s
 
     slots = np.full(nflat, -1, dtype=np.int64)
     for i in np.flatnonzero(valid.reshape(-1)):
         slots[i] = slot_of_root[_find(parent, i)]
     return slots.reshape(shape)
+
+
+def _chain_links(doubtful, yw, yr, grid_shape, axes, probe, tol) -> list[tuple[int, int]]:
+    """Flat candidate pairs (n0 * ncand + k0, n1 * ncand + k1) of the doubtful edges that a chain
+    of matches within ``tol`` over the edge's sub-steps joins (one probe for all edges)."""
+    ncand = yw.shape[1]
+    f = np.arange(1, SUBSTEPS) / SUBSTEPS
+    poses = []
+    for n0, n1, axis, _, _ in doubtful:
+        i0 = np.unravel_index(n0, grid_shape)
+        i1 = np.unravel_index(n1, grid_shape)
+        p = [np.full(f.size, ax[i]) for ax, i in zip(axes, i0, strict=True)]
+        p[axis] = axes[axis][i0[axis]] + f * (axes[axis][i1[axis]] - axes[axis][i0[axis]])
+        poses.append(p)
+    ty, roll, yaw = (np.concatenate([p[a] for p in poses]) for a in range(3))
+    pw, pr = probe(ty, roll, yaw)
+    links = []
+    for e, (n0, n1, _, free0, free1) in enumerate(doubtful):
+        rows = [(yw[n0], yr[n0])]
+        rows += [(pw[e * f.size + m], pr[e * f.size + m]) for m in range(f.size)]
+        rows.append((yw[n1], yr[n1]))
+        for k in free0:  # follow candidate k of n0 through the sub-steps
+            at = k
+            for (aw, ar), (bw, br) in itertools.pairwise(rows):
+                kb = np.flatnonzero(np.isfinite(bw))
+                ka = np.flatnonzero(np.isfinite(aw))
+                if kb.size == 0 or at not in ka:
+                    at = -1
+                    break
+                cost = (np.abs(aw[ka][:, None] - bw[kb][None, :])
+                        + np.abs(ar[ka][:, None] - br[kb][None, :]))
+                nxt = {ka[i]: kb[j] for i, j in _greedy_match(cost, tol)}
+                at = nxt.get(at, -1)
+                if at < 0:
+                    break
+            if at in free1:
+                links.append((n0 * ncand + k, n1 * ncand + at))
+    return links
 
 
 def _greedy_match(cost: np.ndarray, tol: float) -> list[tuple[int, int]]:
@@ -122,25 +187,105 @@ def _greedy_match(cost: np.ndarray, tol: float) -> list[tuple[int, int]]:
     return pairs
 
 
-def _face_neighbours(grid_shape: tuple[int, ...]) -> list[list[int]]:
-    """Flat indices of the face neighbours of every node of a 3-D grid."""
-    idx = np.arange(int(np.prod(grid_shape))).reshape(grid_shape)
-    out: list[list[int]] = [[] for _ in range(idx.size)]
-    for axis in range(3):
-        lo = [slice(None)] * 3
-        hi = [slice(None)] * 3
-        lo[axis] = slice(0, grid_shape[axis] - 1)
-        hi[axis] = slice(1, None)
-        for a, b in zip(idx[tuple(lo)].ravel(), idx[tuple(hi)].ravel(), strict=True):
-            out[a].append(int(b))
-            out[b].append(int(a))
-    return out
-
-
 def scatter_to_slots(values: np.ndarray, slots: np.ndarray, nslots: int) -> np.ndarray:
     """Reorder candidate-ordered ``values`` (…, ncand) into slot order (…, nslots), NaN
     elsewhere."""
     out = np.full(values.shape[:-1] + (nslots,), np.nan, dtype=np.float64)
     idx = np.nonzero(slots >= 0)
     out[idx[:-1] + (slots[idx],)] = values[idx]
+    return out
+
+
+#: Pose fields that are positive wherever a contact exists: their continued values are kept
+#: above a fraction of the values they continue.
+POSITIVE_FIELDS = ("a1", "b1", "k_hertz", "c11", "c22", "c23", "a_over_b", "r", "A")
+
+
+def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
+                   margin: str = "margin") -> np.ndarray:
+    """Continue every slot's fields onto the nodes around it where it holds no contact.
+
+    A slot interpolated over a pose cell needs values at all 8 corners, also at those where its
+    contact does not exist (it appears or folds away inside the cell). These *continued* nodes
+    (every node sharing a cell with a node of the slot) get the fields extrapolated from the
+    slot's own nodes: linearly along each axis from the two nearest nodes on one side (averaged
+    over the axes and sides that have them; constant from one node where a second is missing),
+    in rounds outwards (face neighbours first, then the nodes diagonal to the slot). The
+    ``margin`` field (positive where the contact exists, zero where it folds away, linear in
+    the pose near a fold) then crosses zero inside the cell where the contact stops; where its
+    extrapolation stays positive (a contact that stops without a fold) it is set to minus the
+    neighbours' margin, which puts the zero half-way.
+
+    ``values`` name -> (nty, nroll, nyaw, nslot) arrays, NaN where ``present`` is False; changed
+    in place. Returns the (nty, nroll, nyaw, nslot) bool mask of the continued nodes.
+    """
+    grid = present.shape[:3]
+    near = _dilate(present, grid)
+    todo = near & ~present
+    filled = present.copy()
+    continued = np.zeros_like(present)
+    while todo.any():
+        # this round: the nodes to do with a filled face neighbour
+        new = todo & _dilate(filled, grid, face=True)
+        if not new.any():
+            break
+        for name, v in values.items():
+            lin = np.zeros(v.shape)
+            nlin = np.zeros(v.shape)
+            const = np.zeros(v.shape)
+            nconst = np.zeros(v.shape)
+            for axis in range(3):
+                for step in (1, -1):
+                    v1, f1 = _shift(v, filled, axis, step)
+                    v2, f2 = _shift(v, filled, axis, 2 * step)
+                    both = f1 & f2 & np.isfinite(v1) & np.isfinite(v2)
+                    lin += np.where(both, 2.0 * v1 - v2, 0.0)
+                    nlin += both
+                    one = f1 & np.isfinite(v1)
+                    const += np.where(one, v1, 0.0)
+                    nconst += one
+            with np.errstate(invalid="ignore", divide="ignore"):
+                est = np.where(nlin > 0, lin / nlin, const / nconst)
+                if name in POSITIVE_FIELDS:
+                    est = np.maximum(est, 0.25 * const / nconst)
+                if name == margin:
+                    est = np.where(est < 0.0, est, -np.abs(const / nconst))
+            v[new] = est[new]
+        filled |= new
+        continued |= new
+        todo &= ~new
+    return continued
+
+
+def _shift(v: np.ndarray, filled: np.ndarray, axis: int, step: int
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """(v, filled) at node index + ``step`` along ``axis`` (NaN, False beyond the grid)."""
+    out = np.full(v.shape, np.nan)
+    f = np.zeros(filled.shape, dtype=bool)
+    n = v.shape[axis]
+    if abs(step) < n:
+        src = [slice(None)] * v.ndim
+        dst = [slice(None)] * v.ndim
+        if step > 0:
+            src[axis], dst[axis] = slice(step, None), slice(0, n - step)
+        else:
+            src[axis], dst[axis] = slice(0, n + step), slice(-step, None)
+        out[tuple(dst)] = v[tuple(src)]
+        f[tuple(dst)] = filled[tuple(src)]
+    return out, f
+
+
+def _dilate(mask: np.ndarray, grid: tuple[int, ...], face: bool = False) -> np.ndarray:
+    """Nodes within one step of ``mask`` along the first three axes (the 3x3x3 box, or the
+    face neighbours only with ``face``)."""
+    out = mask.copy()
+    if face:
+        for axis in range(3):
+            for step in (1, -1):
+                out |= _shift(np.zeros(mask.shape), mask, axis, step)[1]
+        return out
+    for axis in range(3):
+        cur = out.copy()
+        for step in (1, -1):
+            out |= _shift(np.zeros(mask.shape), cur, axis, step)[1]
     return out
