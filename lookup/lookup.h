@@ -19,7 +19,7 @@
 #define LOOKUP_H
 
 /* packed table (lookup.layout): header words, read with (long)pk[LOOKUP_H_...] */
-#define LOOKUP_PACK_VERSION 5
+#define LOOKUP_PACK_VERSION 6
 #define LOOKUP_HEADER 40
 #define LOOKUP_H_VERSION 0
 #define LOOKUP_H_NSLOT 4
@@ -30,7 +30,7 @@
 /* columns: NFIELD pose fields (lookup.format.POSE_FIELD_NAMES), NFORCE per-contact
  * outputs (lookup.layout.FORCE_FIELDS), NRESULTANT per-pose outputs
  * (lookup.layout.RESULTANT_FIELDS) */
-#define LOOKUP_NFIELD 19
+#define LOOKUP_NFIELD 20
 #define LOOKUP_NFORCE 12
 #define LOOKUP_NRESULTANT 5
 #define LOOKUP_FORCES_NFIELD 8  /* pose fields lookup_forces reads */
@@ -53,6 +53,7 @@
 #define LOOKUP_FIELD_R_WHEEL 16
 #define LOOKUP_FIELD_R_RAIL 17
 #define LOOKUP_FIELD_A_OVER_B 18
+#define LOOKUP_FIELD_MARGIN 19
 #define LOOKUP_FORCE_FX 0
 #define LOOKUP_FORCE_FY 1
 #define LOOKUP_FORCE_MZ 2

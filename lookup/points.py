@@ -97,9 +97,10 @@ def geometry_point(pk, ty, roll, yaw, right, nan_outside, out, valid):
 
     Pose in SI (m, rad, rad) of the left wheel, or of the right wheel when ``right`` (read at
     the mirrored pose, y_contact returned negated). Returns ``outside`` (clamped, flagged).
-    A slot is valid where the weight of its valid corners is >= 1/2. Where no slot reaches 1/2
-    although some corner holds a contact (a contact that changes slot inside the cell, at a
-    jump), the slot with the largest weight is used: a pose never loses all its contacts.
+    A slot is trilinear over the 8 corners (its fields continued where its contact does not
+    exist); where its contact exists at some corners only, it is valid where its interpolated
+    fold margin is >= 0. Where no slot is valid although some corner holds a contact, the slot
+    of largest margin is used: a pose never loses all its contacts.
     """
     check_pose_layout(pk)
     pk = borrow(pk)

@@ -448,3 +448,29 @@ def test_joint_steps_of_the_published_s1002_are_not_contacts(s1002_uic60):
             *poses)
         at_joint.append(int((np.abs(res["y_wheel"] + 0.026) < 1e-9).sum()))
     assert at_joint[0] > 0 and at_joint[1] == 0
+
+
+def test_depth_falls_to_zero_where_a_contact_folds_away(s1002_uic60):
+    """S1002/UIC60 centred (roll = yaw = 0): the second tread contact folds away at ty ~0.48 mm.
+    Its depth below the barrier goes like (distance to the fold)^1.5, so the table's fold
+    margin depth^(2/3) - MIN_DEPTH^(2/3) is linear in ty (second differences < 1 % of the
+    change), continuous where it becomes the higher contact (ty ~0.23 mm, the running contact
+    jumps), and its zero, extrapolated from the last poses, is where the search stops finding
+    it (within 2 um)."""
+    from tablegen.mechanics.direct import fold_margin
+
+    geom = s1002_uic60[2]
+    ty = np.arange(0.10, 0.4801, 0.02) * 1e-3
+    res = geom.search_batch(ty, 0.0 * ty, 0.0 * ty)
+    k = np.nanargmax(np.where(np.isfinite(res["y_wheel"]), res["y_wheel"], -np.inf), axis=1)
+    there = res["count"] == 2
+    m = fold_margin(res["depth"][np.arange(ty.size), k])[there]
+    assert there[:-1].all() and not there[-1]  # the fold lies in the last step
+    d2 = np.abs(np.diff(m, 2))
+    assert d2.max() < 0.01 * (m[0] - m[-1])
+    slope = (m[-1] - m[-3]) / (ty[there][-1] - ty[there][-3])
+    fold = ty[there][-1] - m[-1] / slope
+    fine = np.linspace(ty[there][-1], ty[-1], 41)
+    found = geom.search_batch(fine, 0.0 * fine, 0.0 * fine)["count"] == 2
+    last = fine[found][-1]
+    assert abs(fold - last) < 2e-6

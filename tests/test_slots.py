@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from tablegen.table.slots import assign_slots, scatter_to_slots
+from tablegen.table.slots import assign_slots, continue_slots, scatter_to_slots
 
 MM = 1e-3
 
@@ -86,3 +86,62 @@ def test_scatter_round_trip():
     slots = assign_slots(yw, yr)
     ys = scatter_to_slots(yw, slots, slots.max() + 1)
     assert np.array_equal(np.sort(ys[np.isfinite(ys)]), np.sort(yw[np.isfinite(yw)]))
+
+
+def test_a_fast_contact_is_linked_through_sub_steps_and_a_true_jump_is_not():
+    """A contact that moves 3 mm between two nodes (faster than tol), smoothly in between, is one
+    branch when the probe's sub-steps show the way; without a probe it is two. A jump (the probe
+    finds no contact in between at the positions on the way) stays two branches."""
+    ty = np.arange(4) * 0.2 * MM
+    yw = np.full((4, 1, 1, 1), np.nan)
+    yw[:, 0, 0, 0] = [0.0, 0.5 * MM, 3.5 * MM, 4.0 * MM]  # fast between nodes 1 and 2
+    yr = np.zeros_like(yw)
+    axes = (ty, np.zeros(1), np.zeros(1))
+
+    def smooth(t, r, y):
+        return np.interp(t, ty, yw[:, 0, 0, 0])[:, None], np.zeros((t.size, 1))
+
+    def jump(t, r, y):  # the contact sits at the node values, then jumps
+        return np.where(t < 0.3 * MM, 0.5 * MM, 3.5 * MM)[:, None], np.zeros((t.size, 1))
+
+    assert len(set(assign_slots(yw, yr, probe=smooth, axes=axes).ravel())) == 1
+    assert len(set(assign_slots(yw, yr).ravel())) == 2
+    assert len(set(assign_slots(yw, yr, probe=jump, axes=axes).ravel())) == 2
+
+
+def test_continued_fields_are_exact_for_linear_fields_and_the_margin_crosses_at_the_fold():
+    """A contact that exists for ty <= 0.45 + 0.1 roll (a fold inside the cells [0.4, 0.6] of
+    ty): its continued
+    values of fields linear in the pose are those linear functions (linear extrapolation along
+    each axis, also at the diagonal corners), its margin (linear, zero at the fold) crosses zero
+    at the fold, positive fields stay positive, and only the nodes sharing a cell with a contact
+    are continued."""
+    ty = np.arange(8) * 0.2
+    roll = np.arange(3) * 0.5
+    yaw = np.arange(2) * 1.0
+    T, R, Y = np.meshgrid(ty, roll, yaw, indexing="ij")
+    lin = (1.0 + 2.0 * T - 0.5 * R + 0.25 * Y)[..., None]
+    margin = (0.45 + 0.1 * R - T)[..., None]  # the fold surface slants across roll
+    present = margin >= 0
+    k = (0.1 - 0.2 * T)[..., None]  # positive on the contact's nodes, negative extrapolated
+    values = {name: np.where(present, v, np.nan) for name, v in
+              (("gap", lin), ("margin", margin), ("k_hertz", k))}
+    continued = continue_slots(values, present)
+    box = np.zeros_like(present)
+    box[:4, :, :] = True  # nodes sharing a cell with a contact: ty index <= 3, all roll/yaw
+    np.testing.assert_array_equal(continued, box & ~present)
+    held = present | continued
+    np.testing.assert_allclose(values["gap"][held], lin[held], rtol=1e-14)
+    np.testing.assert_allclose(values["margin"][held], margin[held], atol=1e-14)
+    assert (values["k_hertz"][held] > 0).all()
+    assert np.isnan(values["gap"][~held]).all()
+
+
+def test_a_contact_that_stops_without_a_fold_is_cut_half_way():
+    """Where the margin's extrapolation stays positive (a contact that stops without folding
+    away), the continued margin is minus the neighbours', putting the zero half-way."""
+    present = np.zeros((4, 1, 1, 1), dtype=bool)
+    present[:2] = True
+    values = {"margin": np.where(present, 1e-4, np.nan)}
+    continue_slots(values, present)
+    assert values["margin"][2, 0, 0, 0] == -1e-4

@@ -17,7 +17,7 @@ from lookup.physics import share_load
 from tablegen.contact.placement import Placement
 from tablegen.contact.search import MIN_DEPTH, search_batch
 from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim
-from tablegen.mechanics.hertz import E_STEEL, NU_STEEL, hertz, hertz_constants
+from tablegen.mechanics.hertz import E_STEEL, NU_STEEL, SIGMA_MAX, hertz, hertz_constants
 from tablegen.mechanics.kalker import creep_coefficients
 from tablegen.profiles import Profile
 
@@ -46,9 +46,12 @@ def contact_properties(A: np.ndarray, B: np.ndarray, hertz_ok: np.ndarray,
 
     Returns arrays of the input shape: ``a1``, ``b1`` (m/N^(1/3)), ``k_hertz`` (N/m^1.5),
     ``a_over_b``, ``c11``, ``c22``, ``c23`` (-); NaN where there is no contact or no Hertzian
-    centre (``hertz_ok`` False). Ellipses beyond Kalker's table use his slender asymptotes.
+    centre (``hertz_ok`` False, or A/B beyond Hertz's supported range: a nearly conformal
+    contact, as a gap minimum becomes just before it folds away). Ellipses beyond Kalker's table use his slender asymptotes.
     """
     ok = np.asarray(hertz_ok, dtype=bool) & np.isfinite(A) & np.isfinite(B) & (A > 0) & (B > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok &= np.abs(np.log(A / B)) <= SIGMA_MAX  # beyond: nearly conformal, no Hertz ellipse
     out = {k: np.full(np.shape(A), np.nan) for k in
            ("a1", "b1", "k_hertz", "a_over_b", "c11", "c22", "c23")}
     if np.any(ok):
@@ -89,9 +92,10 @@ def pose_contacts(wheel: Profile, rail: Profile, ty: np.ndarray, roll: np.ndarra
                      "R_wheel", "R_rail")}
     out["margin"] = fold_margin(np.asarray(res["depth"], dtype=float))
     ok = np.asarray(res["hertz_ok"], dtype=bool) & np.isfinite(out["gap"])
+    out.update(contact_properties(out["A"], out["B"], ok, material))
+    ok &= np.isfinite(out["k_hertz"])
     for v in out.values():
         v[~ok] = np.nan
-    out.update(contact_properties(out["A"], out["B"], ok, material))
     out["dz"] = np.asarray(res["dz"], dtype=float)
     return out
 

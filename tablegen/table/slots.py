@@ -202,7 +202,8 @@ POSITIVE_FIELDS = ("a1", "b1", "k_hertz", "c11", "c22", "c23", "a_over_b", "r", 
 
 
 def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
-                   margin: str = "margin") -> np.ndarray:
+                   margin: str = "margin", seeds: dict[str, np.ndarray] | None = None
+                   ) -> np.ndarray:
     """Continue every slot's fields onto the nodes around it where it holds no contact.
 
     A slot interpolated over a pose cell needs values at all 8 corners, also at those where its
@@ -217,8 +218,10 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
     neighbours' margin, which puts the zero half-way.
 
     ``values`` name -> (nty, nroll, nyaw, nslot) arrays, NaN where ``present`` is False; changed
-    in place. Returns the (nty, nroll, nyaw, nslot) bool mask of the continued nodes.
+    in place. ``seeds`` (`fold_seeds`): values to take instead of the extrapolation where they
+    are finite. Returns the (nty, nroll, nyaw, nslot) bool mask of the continued nodes.
     """
+    seeds = seeds or {}
     grid = present.shape[:3]
     near = _dilate(present, grid)
     todo = near & ~present
@@ -230,6 +233,7 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
         if not new.any():
             break
         for name, v in values.items():
+            # (inf radii of straight profile segments make NaN here: the constant is taken)
             lin = np.zeros(v.shape)
             nlin = np.zeros(v.shape)
             const = np.zeros(v.shape)
@@ -239,13 +243,16 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
                     v1, f1 = _shift(v, filled, axis, step)
                     v2, f2 = _shift(v, filled, axis, 2 * step)
                     both = f1 & f2 & np.isfinite(v1) & np.isfinite(v2)
-                    lin += np.where(both, 2.0 * v1 - v2, 0.0)
+                    with np.errstate(invalid="ignore"):
+                        lin += np.where(both, 2.0 * v1 - v2, 0.0)
                     nlin += both
                     one = f1 & np.isfinite(v1)
                     const += np.where(one, v1, 0.0)
                     nconst += one
             with np.errstate(invalid="ignore", divide="ignore"):
                 est = np.where(nlin > 0, lin / nlin, const / nconst)
+                if name in seeds:
+                    est = np.where(np.isfinite(seeds[name]), seeds[name], est)
                 if name in POSITIVE_FIELDS:
                     est = np.maximum(est, 0.25 * const / nconst)
                 if name == margin:
@@ -255,6 +262,86 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
         continued |= new
         todo &= ~new
     return continued
+
+
+FOLD_SUBSTEPS = 4
+"""Sub-steps of a grid edge over which `fold_seeds` follows a contact towards its fold."""
+
+
+def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
+               axes: tuple[np.ndarray, ...],
+               contacts_at: Callable[[np.ndarray, np.ndarray, np.ndarray], dict],
+               tol: float = 2.0e-3, margin: str = "margin") -> dict[str, np.ndarray]:
+    """Continued values at the nodes next to a fold, from a search inside the edge.
+
+    On every grid edge from a node where a slot holds a contact to one where it does not, the
+    contact is followed (nearest candidate within ``tol`` of wheel plus rail position) over the
+    ``FOLD_SUBSTEPS`` sub-steps of the edge with ``contacts_at`` (the pose-table fields at poses
+    (ty, roll, yaw), (n, ncand) each). Its margin, linear near the fold, gives the fold's place
+    on the edge (extrapolated from the last two points where the contact exists, within the
+    next sub-step); the continued margin puts the zero of the edge's linear interpolation
+    there, and every other field goes through its value at the last point (a chord near the
+    fold, where the fields move like the square root of the distance to it). Returns
+    name -> (nty, nroll, nyaw, nslot) seeds, NaN where there is none (several edges into one
+    node: their mean).
+    """
+    grid = present.shape[:3]
+    edges = []  # (node with the contact, node without, slot)
+    for axis in range(3):
+        n = grid[axis]
+        for step in (1, -1):
+            here = [slice(None)] * 4
+            there = [slice(None)] * 4
+            here[axis] = slice(0, n - 1) if step > 0 else slice(1, n)
+            there[axis] = slice(1, n) if step > 0 else slice(0, n - 1)
+            cut = present[tuple(here)] & ~present[tuple(there)]
+            for i in np.argwhere(cut):
+                p = tuple(i[:3]) if step > 0 else tuple(i[:3] + np.eye(3, dtype=int)[axis])
+                a = list(p)
+                a[axis] += step
+                edges.append((p, tuple(a), int(i[3])))
+    out = {k: np.full(present.shape, np.nan) for k in values}
+    if not edges:
+        return out
+    f = np.arange(1, FOLD_SUBSTEPS) / FOLD_SUBSTEPS
+    pose = [np.concatenate([ax[p[d]] + f * (ax[a[d]] - ax[p[d]]) for p, a, _ in edges])
+            for d, ax in enumerate(axes)]
+    res = contacts_at(*pose)
+    total = {k: np.zeros(present.shape) for k in values}
+    count = np.zeros(present.shape)
+    for e, (p, a, s) in enumerate(edges):
+        at = (*p, s)
+        yw, yr = values["y_wheel"][at], values["y_rail"][at]
+        lam, marg, last = [0.0], [values[margin][at]], None
+        for m in range(f.size):
+            r = e * f.size + m
+            cost = np.abs(res["y_wheel"][r] - yw) + np.abs(res["y_rail"][r] - yr)
+            if not np.any(cost < tol):
+                break
+            k = int(np.nanargmin(cost))
+            yw, yr = res["y_wheel"][r, k], res["y_rail"][r, k]
+            lam.append(f[m])
+            marg.append(res[margin][r, k])
+            last = (r, k)
+        if len(lam) >= 2 and marg[-1] < marg[-2]:  # the margin falls towards the fold
+            cross = lam[-1] + marg[-1] * (lam[-1] - lam[-2]) / (marg[-2] - marg[-1])
+        else:
+            cross = lam[-1] + 0.5 / FOLD_SUBSTEPS
+        cross = min(max(cross, lam[-1]), lam[-1] + 1.0 / FOLD_SUBSTEPS, 1.0 - 1e-3)
+        m0 = max(values[margin][at], 1e-12)
+        node = (*a, s)
+        total[margin][node] += -m0 * (1.0 - cross) / cross
+        for name in values:
+            if name == margin:
+                continue
+            v0 = values[name][at]
+            total[name][node] += (v0 if last is None
+                                  else v0 + (res[name][last] - v0) / lam[-1])
+        count[node] += 1
+    with np.errstate(invalid="ignore"):
+        for name in values:
+            out[name] = np.where(count > 0, total[name] / count, np.nan)
+    return out
 
 
 def _shift(v: np.ndarray, filled: np.ndarray, axis: int, step: int
