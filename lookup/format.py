@@ -3,10 +3,11 @@
 `tablegen.table.writer` writes with these names and `lookup.table` reads with them; nothing else
 should spell an array name or a unit. Everything is SI (m, rad, N, Pa, 1/m).
 
-Storage: a zarr v3 group (default) or an HDF5 file with the same hierarchy. Root attributes of an
-HDF5 table are stored as JSON text (HDF5 attributes cannot hold nested dicts); zarr stores them
-natively. Every array carries the attributes `units`, `long_name` and its dimension names
-(zarr v3 array metadata `dimension_names`; HDF5 attribute `dimension_names`).
+Storage: a zarr v3 group (default) or an HDF5 file with the same hierarchy. The root attributes
+are JSON values: zarr stores them as such, an HDF5 table as native HDF5 attributes and groups
+(`lookup.hdf5_attrs`, readable without a JSON parser); both read back identically. Every array
+carries the attributes `units`, `long_name` and its dimension names (zarr v3 array metadata
+`dimension_names`; HDF5 attribute `dimension_names` and dimension scales).
 
 Integrity: the root attribute `manifest` maps every array path to its shape, dtype and the
 SHA-256 of its little-endian C-order bytes (`array_sha256`). zarr reads a lost chunk back as the
@@ -38,7 +39,11 @@ from typing import Any
 import numpy as np
 
 FORMAT_NAME = "wheelrail-table"
-FORMAT_VERSION = 3  # 2: the kalker/ group the forces read; 3: pose/margin and continued slots
+#: The one statement of the format version (the writer writes it, `check_root_attrs` refuses
+#: any other). 2: the kalker/ group (c_ij over ln(a/b)) the forces read; 3: pose/margin and
+#: continued slots, native HDF5 attributes and dimension scales, zarr consolidated metadata,
+#: creep/component labels.
+FORMAT_VERSION = 3
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -92,12 +97,14 @@ class OutsideTableError(ValueError):
 
 @dataclass(frozen=True)
 class ArraySpec:
-    """Name, dimension names, unit, long name and dtype of one table array."""
+    """Name, dimension names, unit, long name and dtype of one table array; a flag array's
+    meanings (CF ``flag_meanings`` of the values 0, 1, ...)."""
 
     dims: tuple[str, ...]
     units: str
     long_name: str
     dtype: str = "float64"
+    flag_meanings: tuple[str, ...] = ()
 
 
 POSE_DIMS: tuple[str, ...] = ("ty", "roll", "yaw", "slot")
@@ -147,7 +154,8 @@ FORCES_NFIELD = 8
 POSE_FIELD_INDEX: dict[str, int] = {name: i for i, name in enumerate(POSE_FIELD_NAMES)}
 
 POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this pose, 2 = its "
-                       "fields continued onto a pose without it (margin < 0)", "uint8")
+                       "fields continued onto a pose without it (margin < 0)", "uint8",
+                       ("no_contact", "contact", "continued"))
 VALID_NONE, VALID_CONTACT, VALID_CONTINUED = 0, 1, 2
 POSE_DZ = ArraySpec(("ty", "roll", "yaw"), "m", "vertical wheelset centre position at first touch")
 
@@ -158,6 +166,10 @@ CREEP_COORDS: dict[str, ArraySpec] = {
     "t": ArraySpec(("t",), "1", "lateral share of the translational creepage |uy|/(|ux|+|uy|)"),
     "sigma": ArraySpec(("sigma",), "1", "spin share uphi/m (after folding ux, uy >= 0)"),
 }
+#: Labels of creep/F's last dimension (a coordinate of text: xarray's F.sel(component="fy")).
+CREEP_COMPONENTS: tuple[str, ...] = ("fx", "fy", "mz")
+CREEP_COMPONENT = ArraySpec(("component",), "1", "component of creep/F: fx = Fx/(mu N), "
+                            "fy = Fy/(mu N), mz = Mz/(mu N sqrt(ab))", "str")
 CREEP_F = ArraySpec(
     CREEP_DIMS, "1", "normalised FASTSIM forces (Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))"
 )
@@ -237,18 +249,6 @@ def storage_format(path: str | os.PathLike) -> str:
     raise TableError(f"{p}: no such table")
 
 
-def decode_hdf5_attrs(raw: Mapping[str, Any], where: str) -> dict[str, Any]:
-    """Root attributes of an HDF5 table (stored as JSON text) as Python values."""
-    out: dict[str, Any] = {}
-    for key, value in raw.items():
-        text = value.decode() if isinstance(value, bytes) else value
-        try:
-            out[key] = json.loads(text)
-        except (TypeError, UnicodeDecodeError, RecursionError, json.JSONDecodeError) as exc:
-            raise TableError(f"{where}: root attribute {key!r} is not JSON text: {exc}") from None
-    return out
-
-
 def read_root_attrs(path: str | os.PathLike) -> dict[str, Any]:
     """Root attributes of a table (zarr or HDF5) without reading any array."""
     where = str(path)
@@ -267,14 +267,12 @@ def read_root_attrs(path: str | os.PathLike) -> dict[str, Any]:
         return dict(attrs)
     import h5py
 
+    from lookup.hdf5_attrs import read_attrs
+
     try:
         with h5py.File(path, "r") as fh:
-            size = sum(fh.attrs.get_id(k).get_storage_size() for k in fh.attrs)
-            if size > MAX_ATTRS_BYTES:
-                raise TableError(f"{where}: root attributes of {size} bytes, more than a "
-                                 f"table's ({MAX_ATTRS_BYTES} at most)")
-            return decode_hdf5_attrs(dict(fh.attrs), where)
-    except (OSError, RecursionError) as exc:
+            return read_attrs(fh, where, MAX_ATTRS_BYTES)
+    except (OSError, RecursionError, KeyError) as exc:
         raise TableError(f"{where}: unreadable HDF5 file: {exc}") from None
 
 
@@ -286,17 +284,33 @@ def is_complete(path: str | os.PathLike) -> bool:
         return False
 
 
+TEXT = "str"
+
+
+def dtype_name(dtype: Any) -> str:
+    """The manifest's name of a dtype: numpy's (float64, uint8, ...), `TEXT` for any text
+    array (zarr reads it as numpy's StringDType, h5py as bytes or objects)."""
+    dtype = np.dtype(dtype)
+    return TEXT if dtype.kind in "TSUO" else dtype.name
+
+
 def array_sha256(values: np.ndarray) -> str:
-    """SHA-256 (hex) of an array's little-endian C-order bytes, independent of the storage."""
+    """SHA-256 (hex) of an array's little-endian C-order bytes, independent of the storage (a
+    text array: of the canonical JSON of its elements in C order)."""
     arr = np.asarray(values)
+    if dtype_name(arr.dtype) == TEXT:
+        return hashlib.sha256(canonical_json(
+            [v.decode() if isinstance(v, bytes) else str(v) for v in arr.ravel().tolist()]
+        )).hexdigest()
     arr = np.ascontiguousarray(arr, dtype=arr.dtype.newbyteorder("<"))
     return hashlib.sha256(arr.tobytes(order="C")).hexdigest()
 
 
 def manifest_entry(values: np.ndarray) -> dict[str, Any]:
-    """Manifest record of one array: shape, dtype name, checksum."""
+    """Manifest record of one array: shape, dtype name (`dtype_name`), checksum."""
     arr = np.asarray(values)
-    return {"shape": list(arr.shape), "dtype": arr.dtype.name, "sha256": array_sha256(arr)}
+    return {"shape": list(arr.shape), "dtype": dtype_name(arr.dtype),
+            "sha256": array_sha256(arr)}
 
 
 def canonical_json(value: Any) -> bytes:
@@ -367,11 +381,16 @@ def check_root_attrs(attrs: Mapping[str, Any], where: str, verify: bool = True) 
     ``where`` names the table (its path) in the message. With ``verify``, the attributes must
     match their checksum (`attributes_sha256`) and the configuration its ``build_identity``.
     """
+    version = attrs.get("format_version")
+    if attrs.get("format") == json.dumps(FORMAT_NAME):  # HDF5 attributes as JSON text
+        raise TableError(
+            f"{where}: format_version {version} (an HDF5 table of an older tablegen, its "
+            f"attributes JSON text) is not supported by this lookup (it reads format_version "
+            f"{FORMAT_VERSION}); rebuild the table (tablegen build ... --force)")
     if attrs.get("format") != FORMAT_NAME:
         raise TableError(
             f"{where}: not a {FORMAT_NAME!r} table (attribute format={attrs.get('format')!r})"
         )
-    version = attrs.get("format_version")
     if version != FORMAT_VERSION:
         raise TableError(
             f"{where}: format_version {version!r} is not supported by this lookup "
@@ -418,9 +437,10 @@ def check_array(name: str, values: np.ndarray, entry: Mapping[str, Any], where: 
         raise TableError(
             f"{where}: array {name!r} has shape {arr.shape}, manifest says {tuple(entry['shape'])}"
         )
-    if arr.dtype.name != entry["dtype"]:
+    if dtype_name(arr.dtype) != entry["dtype"]:
         raise TableError(
-            f"{where}: array {name!r} has dtype {arr.dtype.name}, manifest says {entry['dtype']}"
+            f"{where}: array {name!r} has dtype {dtype_name(arr.dtype)}, manifest says "
+            f"{entry['dtype']}"
         )
     if array_sha256(arr) != entry["sha256"]:
         raise TableError(
@@ -438,6 +458,7 @@ ARRAY_SPECS: dict[str, ArraySpec] = {
     pose_path("dz"): POSE_DZ,
     **{creep_path(n): s for n, s in CREEP_COORDS.items()},
     creep_path("F"): CREEP_F,
+    creep_path("component"): CREEP_COMPONENT,
     kalker_path("log_ab"): KALKER_COORD,
     **{kalker_path(n): s for n, s in KALKER_ARRAYS.items()},
     **{wheelset_path(n): s for n, s in WHEELSET_ARRAYS.items()},
@@ -475,9 +496,9 @@ def check_declared(declared: Mapping[str, Declared], manifest: Mapping[str, Any]
                              f"the manifest says {tuple(entry['shape'])} {entry['dtype']}")
         spec = ARRAY_SPECS.get(name)
         if spec is not None:
-            if d.dtype != np.dtype(spec.dtype).name:
+            if d.dtype != dtype_name(spec.dtype):
                 raise TableError(f"{where}: array {name!r} has dtype {d.dtype}, the format's is "
-                                 f"{np.dtype(spec.dtype).name}")
+                                 f"{dtype_name(spec.dtype)}")
             if len(d.shape) != len(spec.dims):
                 raise TableError(f"{where}: array {name!r} has {len(d.shape)} dimensions, the "
                                  f"format's {spec.dims}")

@@ -81,7 +81,7 @@ def _read_zarr(path: Path, names: list[str], check) -> dict[str, np.ndarray]:
             if not isinstance(arr, zarr.Array):
                 raise TableError(f"{path}: {name!r} listed in the manifest is not an array")
             arrays[name] = arr
-        check({name: fmt.Declared(tuple(int(n) for n in a.shape), np.dtype(a.dtype).name,
+        check({name: fmt.Declared(tuple(int(n) for n in a.shape), fmt.dtype_name(a.dtype),
                                   tuple(int(c) for c in a.chunks))
                for name, a in arrays.items()})
     except TableError:
@@ -120,7 +120,7 @@ def _read_hdf5(path: Path, names: list[str], check) -> dict[str, np.ndarray]:
                 raise TableError(f"{path}: {name!r} listed in the manifest is not an array")
             arrays[name] = obj
         try:
-            declared = {name: fmt.Declared(tuple(int(n) for n in a.shape), a.dtype.name,
+            declared = {name: fmt.Declared(tuple(int(n) for n in a.shape), fmt.dtype_name(a.dtype),
                                            tuple(int(c) for c in (a.chunks or a.shape)))
                         for name, a in arrays.items()}
         except (TypeError, ValueError, OSError) as exc:

@@ -50,8 +50,9 @@ def _arrays(path: Path) -> dict[str, np.ndarray]:
         return {name: g[name][...] for name in t.attrs["manifest"]}
     import h5py
 
-    with h5py.File(path, "r") as f:
-        return {name: f[name][...] for name in t.attrs["manifest"]}
+    with h5py.File(path, "r") as f:  # text (creep/component) as str, not bytes
+        return {name: (f[name].asstr() if h5py.check_string_dtype(f[name].dtype) else f[name])[
+            ...] for name in t.attrs["manifest"]}
 
 
 def test_attributes_and_completion_marker(tiny_table):

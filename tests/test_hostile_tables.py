@@ -66,15 +66,15 @@ def _edit_attrs(path: Path, edit) -> None:
         return
     import h5py
 
+    from lookup.hdf5_attrs import read_attrs, write_attrs
+
     with h5py.File(path, "r+") as fh:
-        attrs = fmt.decode_hdf5_attrs(dict(fh.attrs), str(path))
+        attrs = read_attrs(fh, str(path), fmt.MAX_ATTRS_BYTES)
         before = copy.deepcopy(attrs)
         edit(attrs)
         for key in set(before) - set(attrs):
-            del fh.attrs[key]
-        for key, value in attrs.items():
-            if before.get(key, object()) != value:
-                fh.attrs[key] = json.dumps(value)
+            del (fh.attrs if key in fh.attrs else fh)[key]
+        write_attrs(fh, {k: v for k, v in attrs.items() if before.get(k, object()) != v})
 
 
 def _scale(d: dict, key: str, f: float) -> None:
@@ -180,11 +180,22 @@ MALFORMED = {
 }
 
 
+#: Edits the native HDF5 attributes cannot even store (a null, a list of mixed types, a
+#: manifest entry that is not a group, a name with "/" or ".."): `write_attrs` refuses them.
+UNSTORABLE_IN_HDF5 = ("material.G null", "fastsim null", "manifest shape of floats",
+                      "manifest entry a string", "manifest path outside the table",
+                      "manifest path absolute")
+
+
 @pytest.mark.parametrize("verify", [True, False], ids=["verify", "no-verify"])
 @pytest.mark.parametrize("storage", ["zarr", "hdf5"])
 @pytest.mark.parametrize("case", list(MALFORMED))
 def test_malformed_attributes_are_one_table_error(scratch, storage, case, verify):
     path = scratch(storage)
+    if storage == "hdf5" and case in UNSTORABLE_IN_HDF5:  # no native HDF5 attribute holds it
+        with pytest.raises((TypeError, ValueError), match="table attribute|cannot name"):
+            _edit_attrs(path, MALFORMED[case])
+        return
     _edit_attrs(path, MALFORMED[case])
     with pytest.raises(TableError):
         open_table(path, verify=verify)

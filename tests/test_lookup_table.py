@@ -173,6 +173,10 @@ def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, cr
     F = creep[4]
     w.require_array("creep/F", F.shape, "f8", (1,) + F.shape[1:], fmt.CREEP_DIMS, "1", "F")
     w.write("creep/F", (slice(None),) * 5, F)
+    spec = fmt.CREEP_COMPONENT
+    w.require_array("creep/component", (3,), spec.dtype, (3,), spec.dims, spec.units,
+                    spec.long_name)
+    w.write("creep/component", (slice(None),), np.array(fmt.CREEP_COMPONENTS))
     spec = fmt.KALKER_COORD
     w.require_array("kalker/log_ab", kalker_log_ab.shape, "f8", kalker_log_ab.shape, spec.dims,
                     spec.units, spec.long_name)

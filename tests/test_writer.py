@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import textwrap
@@ -115,9 +114,9 @@ def test_hdf5_layout_is_chunked_compressed_and_named(tmp_path):
     with h5py.File(path, "r") as fh:
         d = fh["pose/gamma"]
         assert d.compression == "gzip" and d.shuffle and d.chunks == (2, 2, 3, 2)
-        assert list(d.attrs["dimension_names"]) == list(fmt.POSE_DIMS)
-        assert d.attrs["units"] == "rad"
-        assert json.loads(fh.attrs["placement"])["gauge"] == 1.435
+        assert [n.decode() for n in d.attrs["dimension_names"]] == list(fmt.POSE_DIMS)
+        assert d.attrs["units"] == b"rad"  # fixed-length UTF-8 text: bytes in h5py
+        assert fh["placement"].attrs["gauge"] == 1.435
 
 
 def test_require_array_is_idempotent_and_checks_the_grid(tmp_path):

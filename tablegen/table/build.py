@@ -415,7 +415,8 @@ def _put(w: TableWriter, path: str, spec: fmt.ArraySpec, values: np.ndarray,
     """Create array ``path`` with the format's dims/units/long name and store ``values``."""
     values = np.asarray(values, dtype=spec.dtype)
     w.require_array(path, values.shape, spec.dtype, chunks or values.shape, spec.dims, spec.units,
-                    spec.long_name, fill_value=0 if values.dtype.kind in "iu" else np.nan)
+                    spec.long_name, fill_value=0 if values.dtype.kind in "iu" else np.nan,
+                    flag_meanings=spec.flag_meanings)
     w.write(path, (slice(None),) * values.ndim, values)
 
 
@@ -466,6 +467,7 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
     for name, spec in fmt.CREEP_COORDS.items():
         _put(w, fmt.creep_path(name), spec, ax[name])
     _put(w, fmt.creep_path("F"), fmt.CREEP_F, F, (1,) + F.shape[1:])
+    _put(w, fmt.creep_path("component"), fmt.CREEP_COMPONENT, np.array(fmt.CREEP_COMPONENTS))
 
     # c_ij over ln(a/b), spanning the creep axis and every contact of the pose table and the
     # values continued from them (an interpolated a1/b1 lies between the corners' values, so

@@ -9,6 +9,7 @@ Life cycle of a table::
     w.write("pose/gap", (slice(0, 8), ...), values)
     ...
     w.finalize()   # manifest (shape, dtype, sha256 of every array), then complete=True, last
+                   # (then zarr's consolidated metadata)
 
 Until `finalize` has written ``complete = True`` the table is refused by `lookup.open_table`.
 The writer keeps no record of what was written and does not reopen a table: a build resumes
@@ -31,19 +32,26 @@ import numpy as np
 from lookup.format import (
     FORMAT_NAME,
     FORMAT_VERSION,
+    MAX_ATTRS_BYTES,
     REQUIRED_ATTRS,
+    TEXT,
     TableError,
     attributes_sha256,
-    decode_hdf5_attrs,
+    dtype_name,
     identity_of_attrs,
     manifest_entry,
 )
+from lookup.hdf5_attrs import json_value, native, read_attrs, write_attrs
 from tablegen import __version__
 from tablegen.table.output import check_output
 
 FORMATS = ("zarr", "hdf5")
 #: Root attributes only the writer sets.
-_RESERVED = ("format", "format_version", "manifest", "complete", "units", "attributes_sha256")
+_RESERVED = ("format", "format_version", "Conventions", "manifest", "complete", "units",
+             "attributes_sha256")
+#: The `Conventions` attribute (netCDF/CF): names, units, coordinates and flags follow CF-1.11
+#: (docs/FORMAT.md says where the table departs from it).
+CONVENTIONS = "CF-1.11"
 #: Root attributes the writer derives when the caller does not give them.
 _DERIVED = ("build_identity",)
 
@@ -85,21 +93,25 @@ class _ZarrBackend:
     def create(self, name, shape, dtype, chunks, dims, attributes, fill_value):
         group_name, _, leaf = name.rpartition("/")
         group = self.root.require_group(group_name) if group_name else self.root
+        text = dtype_name(dtype) == TEXT
         return group.create_array(
             leaf,
             shape=shape,
-            dtype=dtype,
+            dtype=str if text else dtype,
             chunks=chunks,
             dimension_names=dims,
             attributes=attributes,
-            fill_value=fill_value,
+            fill_value="" if text else fill_value,
         )
 
     def array_meta(self, arr) -> tuple[tuple[int, ...], str, tuple[int, ...]]:
-        return tuple(arr.shape), np.dtype(arr.dtype).name, tuple(arr.chunks)
+        return tuple(arr.shape), dtype_name(arr.dtype), tuple(arr.chunks)
 
     def set_array_attrs(self, arr, attributes) -> None:
         arr.attrs.update(attributes)
+
+    def array_attr(self, arr, key: str) -> Any:
+        return arr.attrs.get(key)
 
     def names(self) -> list[str]:
         import zarr
@@ -109,6 +121,21 @@ class _ZarrBackend:
             for name, obj in self.root.members(max_depth=None)
             if isinstance(obj, zarr.Array)
         )
+
+    def attach_coordinates(self) -> None:
+        """Nothing to do: zarr v3 names the dimensions (``dimension_names``) and xarray takes
+        the array of a dimension's name as its coordinate."""
+
+    def seal(self) -> None:
+        """Consolidated metadata (every array's metadata in the root zarr.json, which xarray
+        reads without a warning); `lookup` reads each array's own metadata."""
+        import warnings
+
+        import zarr
+
+        with warnings.catch_warnings():  # "not part of the Zarr format 3 specification" (yet):
+            warnings.simplefilter("ignore", UserWarning)  # zarr-python and xarray read it
+            zarr.consolidate_metadata(str(self.path))
 
     def flush(self) -> None:
         """zarr writes each chunk to its own file when it is assigned; nothing is buffered."""
@@ -125,42 +152,69 @@ class _H5Backend:
         self.file = h5py.File(path, mode)
 
     def get_attrs(self) -> dict[str, Any]:
-        return decode_hdf5_attrs(dict(self.file.attrs), str(self.path))
+        return read_attrs(self.file, str(self.path), MAX_ATTRS_BYTES)
 
     def set_attrs(self, attrs: Mapping[str, Any]) -> None:
-        for key, value in _plain(attrs).items():
-            self.file.attrs[key] = json.dumps(value)
+        write_attrs(self.file, _plain(attrs))
 
     def get(self, name: str):
         obj = self.file.get(name)
         return obj if obj is not None and hasattr(obj, "shape") else None
 
     def create(self, name, shape, dtype, chunks, dims, attributes, fill_value):
+        import h5py
+
+        text = dtype_name(dtype) == TEXT
         arr = self.file.create_dataset(
             name,
             shape=shape,
-            dtype=dtype,
+            dtype=h5py.string_dtype("utf-8") if text else dtype,
             chunks=tuple(min(c, s) for c, s in zip(chunks, shape, strict=True)) or None,
             compression="gzip",
             compression_opts=4,
-            shuffle=True,
-            fillvalue=fill_value,
+            shuffle=not text,
+            fillvalue=None if text else fill_value,
         )
-        arr.attrs["dimension_names"] = list(dims)
-        self.set_array_attrs(arr, attributes)
+        self.set_array_attrs(arr, {**attributes, "dimension_names": list(dims)})
         return arr
 
     def array_meta(self, arr) -> tuple[tuple[int, ...], str, tuple[int, ...]]:
-        return tuple(arr.shape), arr.dtype.name, tuple(arr.chunks or arr.shape)
+        return tuple(arr.shape), dtype_name(arr.dtype), tuple(arr.chunks or arr.shape)
 
     def set_array_attrs(self, arr, attributes) -> None:
-        for key, value in attributes.items():
-            arr.attrs[key] = value
+        for key, value in _plain(attributes).items():
+            arr.attrs[key] = native(value)
+
+    def array_attr(self, arr, key: str) -> Any:
+        return json_value(arr.attrs[key], f"{self.path}:{arr.name}") if key in arr.attrs else None
 
     def names(self) -> list[str]:
         found: list[str] = []
         self.file.visititems(lambda n, obj: found.append(n) if hasattr(obj, "shape") else None)
         return sorted(found)
+
+    def attach_coordinates(self) -> None:
+        """HDF5 dimension scales: the 1-D array named as its dimension is the scale of that
+        dimension in its group; every array's dimensions are labelled and get their scales
+        (netCDF-4, h5netcdf and xarray then see named dimensions with coordinates)."""
+        import h5py
+
+        for name in self.names():
+            arr = self.file[name]
+            dims = self.array_attr(arr, "dimension_names")
+            group = arr.parent
+            for i, dim in enumerate(dims):
+                arr.dims[i].label = dim
+                scale = group.get(dim)
+                if (isinstance(scale, h5py.Dataset) and scale.ndim == 1
+                        and scale.shape[0] == arr.shape[i]):
+                    if not scale.is_scale:
+                        scale.make_scale(dim)
+                    if scale.name != arr.name:
+                        arr.dims[i].attach_scale(scale)
+
+    def seal(self) -> None:
+        """Nothing to add: the HDF5 file holds its metadata."""
 
     def flush(self) -> None:
         self.file.flush()
@@ -214,6 +268,7 @@ class TableWriter:
         base = {
             "format": FORMAT_NAME,
             "format_version": FORMAT_VERSION,
+            "Conventions": CONVENTIONS,
             "tablegen_version": __version__,
             "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
@@ -244,11 +299,14 @@ class TableWriter:
         units: str,
         long_name: str,
         fill_value: float | int = np.nan,
+        flag_meanings: tuple[str, ...] = (),
     ) -> None:
         """Create array ``name`` (e.g. "pose/gap"), or check that the existing one matches.
 
         ``dims`` are the dimension names (xarray reads them), ``units`` and ``long_name`` go to
-        the array attributes. A NaN ``fill_value`` becomes 0 for integer dtypes.
+        the array attributes, and ``flag_meanings`` of the values 0, 1, ... of a flag array as
+        CF's ``flag_values`` and ``flag_meanings``. A NaN ``fill_value`` becomes 0 for integer
+        dtypes; dtype "str" is text (zarr's string, HDF5's variable-length UTF-8).
         """
         shape = tuple(int(s) for s in shape)
         chunks = tuple(int(c) for c in chunks)
@@ -262,16 +320,19 @@ class TableWriter:
             raise ValueError(f"{name}: chunks {chunks} must be positive")
         if dtype.kind in "iub" and isinstance(fill_value, float) and np.isnan(fill_value):
             fill_value = 0
-        attributes = {"units": units, "long_name": long_name}
+        attributes: dict[str, Any] = {"units": units, "long_name": long_name}
+        if flag_meanings:
+            attributes |= {"flag_values": list(range(len(flag_meanings))),
+                           "flag_meanings": " ".join(flag_meanings)}
         existing = self._backend.get(name)
         if existing is None:
             self._backend.create(name, shape, dtype, chunks, dims, attributes, fill_value)
             return
         got_shape, got_dtype, _ = self._backend.array_meta(existing)
-        if got_shape != shape or got_dtype != dtype.name:
+        if got_shape != shape or got_dtype != dtype_name(dtype):
             raise TableError(
                 f"{self.path}: array {name!r} exists with shape {got_shape} dtype {got_dtype}, "
-                f"requested shape {shape} dtype {dtype.name}"
+                f"requested shape {shape} dtype {dtype_name(dtype)}"
             )
         self._backend.set_array_attrs(existing, attributes)
 
@@ -280,7 +341,8 @@ class TableWriter:
         arr = self._backend.get(name)
         if arr is None:
             raise KeyError(f"{self.path}: no array {name!r}; call require_array first")
-        arr[selection] = values
+        values = np.asarray(values)
+        arr[selection] = values.astype(object) if dtype_name(values.dtype) == TEXT else values
 
     # -- completion ----------------------------------------------------------------------------
     def finalize(self) -> None:
@@ -301,18 +363,20 @@ class TableWriter:
         if attrs.get("build_identity", identity) != identity:
             raise TableError(f"{self.path}: cannot finalize, build_identity does not match the "
                              "configuration attributes as stored")
+        self._backend.attach_coordinates()
         manifest: dict[str, Any] = {}
         units: dict[str, str] = {}
         for name in self._backend.names():
             arr = self._backend.get(name)
             manifest[name] = manifest_entry(np.asarray(arr[...]))
-            units[name] = str(arr.attrs.get("units", ""))
+            units[name] = str(self._backend.array_attr(arr, "units") or "")
         self._backend.set_attrs({"manifest": manifest, "units": units,
                                  "build_identity": identity})
         self._backend.flush()
         self._backend.set_attrs({"attributes_sha256": attributes_sha256(self._backend.get_attrs())})
         self._backend.flush()
         self._backend.set_attrs({"complete": True})
+        self._backend.seal()
         self.close()
 
     def close(self) -> None:
