@@ -8,3 +8,6 @@ MM = 1e-3
 
 MRAD = 1e-3
 """1 mrad in rad."""
+
+GPA = 1e9
+"""1 GPa in Pa."""

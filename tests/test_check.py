@@ -147,8 +147,13 @@ def test_cli_max_error_gate(tread_table, tmp_path):
     base = ["check", str(tread_table), "--samples", "100", "--end-to-end-samples", "8",
             "--no-progress", "--json", str(tmp_path / "c.json")]
     res = runner.invoke(main, base + ["--max-error", "0.001"])
-    assert res.exit_code == 1
+    assert res.exit_code == 3  # the gate failed: not 1 (an error) nor 2 (usage)
     assert "FAIL: creep table max" in res.output
+    res = runner.invoke(main, ["check", str(tmp_path / "none.zarr"), "--max-error", "1"])
+    assert res.exit_code == 2 and "does not exist" in res.output  # click's usage error
+    (tmp_path / "junk.zarr").mkdir()
+    res = runner.invoke(main, ["check", str(tmp_path / "junk.zarr"), "--max-error", "1"])
+    assert res.exit_code == 1 and "cannot open table" in res.output  # an error
     res = runner.invoke(main, base + ["--max-error", "100"])
     r = json.loads((tmp_path / "c.json").read_text())
     assert r["end_to_end"]["force"]["n"] > 0

@@ -26,7 +26,11 @@ class _Group(click.Group):
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="tablegen")
 def main() -> None:
-    """Wheel-rail contact tables: build, check, inspect and plot."""
+    """Wheel-rail contact tables: build, check, inspect and plot.
+
+    Exit codes: 0 done, 1 an error (a one-line message), 2 a wrong command line, 3 `check
+    --max-error`: the table failed the accuracy gate.
+    """
 
 
 @main.command("profiles")

@@ -16,7 +16,7 @@ from tablegen.table.grid import (
     PoseGrid,
     parse_range,
 )
-from tablegen.units import MM, MRAD
+from tablegen.units import GPA, MM, MRAD
 
 
 def parse_inclination(text: str) -> float:
@@ -60,13 +60,26 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
 @click.argument("wheel")
 @click.argument("rail")
 @click.option("--out", type=SafePath(path_type=Path), default=None,
-              help="output table [default: tables/WHEEL_RAIL.zarr or .h5]")
-@click.option("--format", "fmt_name", type=click.Choice(["zarr", "hdf5"]), default="zarr",
-              show_default=True, help="table container")
+              help="output table; its suffix chooses the container: .zarr (a folder), .h5 or "
+                   ".hdf5 (one file) [default: tables/WHEEL_RAIL.zarr, or .h5 with --format "
+                   "hdf5]")
+@click.option("--format", "fmt_name", type=click.Choice(["zarr", "hdf5"]), default=None,
+              help="table container [default: the one --out's suffix names, else zarr]; a "
+                   "suffix naming the other one is refused")
 @click.option("--ty", default=None, help="lateral shift MIN:MAX:STEP [mm] (default -12:12:0.2)")
 @click.option("--roll", default=None, help="roll MIN:MAX:STEP [mrad] (default -10:10:0.5)")
 @click.option("--yaw", default=None, help="yaw MIN:MAX:STEP [mrad] (default -20:20:5)")
 @placement_options
+@click.option("--young", type=click.FloatRange(1, 1e4), default=210.0, show_default=True,
+              help="Young's modulus E of wheel and rail [GPa]")
+@click.option("--poisson", type=click.FloatRange(0, 0.5, max_open=True), default=0.28,
+              show_default=True, help="Poisson's ratio nu of wheel and rail [-]")
+@click.option("--fastsim-nx", type=click.IntRange(2, 100_000), default=512, show_default=True,
+              help="FASTSIM elements along the rolling direction (of the creep table)")
+@click.option("--fastsim-ny", type=click.IntRange(2, 100_000), default=64, show_default=True,
+              help="FASTSIM strips across the rolling direction")
+@click.option("--max-contacts", type=click.IntRange(1, 16), default=4, show_default=True,
+              help="contact candidates the search keeps per pose")
 @click.option("--workers", type=click.IntRange(1, 512), default=None,
               help="local worker processes [default: all cores]")
 @click.option("--scheduler", default=None,
@@ -78,13 +91,14 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
 @click.option("--quick", is_flag=True, help="coarse grids for smoke tests (seconds)")
 @click.option("--no-progress", is_flag=True, help="no progress bar")
 def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge, flange_back, r0,
-                  workers, scheduler, resume, force, quick, no_progress):
+                  young, poisson, fastsim_nx, fastsim_ny, max_contacts, workers, scheduler,
+                  resume, force, quick, no_progress):
     """Build the contact table of WHEEL on RAIL (profile names or files).
 
-    Lengths are in mm and angles in mrad on the command line; the table is in SI.
+    Lengths are in mm, angles in mrad and E in GPa on the command line; the table is in SI.
     """
     from tablegen.profiles import load
-    from tablegen.table.output import NothingToResume, check_output
+    from tablegen.table.output import NothingToResume, check_output, output_format
 
     # Everything that can be refused is checked before the builder (and numba) is imported;
     # the errors (tablegen.errors.TablegenError) become one-line messages in tablegen.cli.
@@ -98,26 +112,31 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
     r = load(rail, kind="rail")
     placement = make_placement(inclination, gauge, flange_back, r0)
     if out is None:
-        ext = ".zarr" if fmt_name == "zarr" else ".h5"
-        out = Path("tables") / f"{w.name}_{r.name}{ext}"
+        out = Path("tables") / f"{w.name}_{r.name}{'.h5' if fmt_name == 'hdf5' else '.zarr'}"
+    fmt_name = output_format(Path(out), fmt_name)
+
+    def configuration():
+        from tablegen.mechanics.direct import Material
+        from tablegen.table.build import BuildConfig
+
+        return BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
+                           creep=QUICK_CREEP if quick else DEFAULT_CREEP,
+                           material=Material(E=young * GPA, nu=poisson), nx=fastsim_nx,
+                           ny=fastsim_ny, max_contacts=max_contacts)
+
     try:
         check_output(Path(out), resume, force)
     except NothingToResume as exc:  # `make demo` run twice: done, not an error...
-        from tablegen.table.build import BuildConfig
-
-        config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
-                             creep=QUICK_CREEP if quick else DEFAULT_CREEP)
         try:  # ...if the table is this configuration's (else a BuildError naming what differs)
-            check_output(Path(out), resume, force, config.describe())
+            check_output(Path(out), resume, force, configuration().describe())
         except NothingToResume:
             pass
         click.echo(str(exc))
         return
 
-    from tablegen.table.build import BuildConfig, build
+    from tablegen.table.build import build
 
-    config = BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
-                         creep=QUICK_CREEP if quick else DEFAULT_CREEP)
-    summary = build(config, out, fmt_name=fmt_name, workers=workers or os.cpu_count() or 1,
-                    scheduler=scheduler, resume=resume, force=force, progress=not no_progress)
+    summary = build(configuration(), out, fmt_name=fmt_name,
+                    workers=workers or os.cpu_count() or 1, scheduler=scheduler, resume=resume,
+                    force=force, progress=not no_progress)
     click.echo(summary.text())

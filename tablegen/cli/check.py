@@ -36,6 +36,10 @@ def _writable(path: Path | None, option: str, folder: bool = False) -> None:
 
 _TABLE = click.argument("table", type=SafePath(exists=True, path_type=Path))
 
+#: Exit code of `tablegen check --max-error` when the table fails the gate (an error is 1, a
+#: command-line usage error 2, as for every command).
+EXIT_GATE_FAILED = 3
+
 
 @click.command("check")
 @_TABLE
@@ -53,7 +57,7 @@ _TABLE = click.argument("table", type=SafePath(exists=True, path_type=Path))
               help="write the table's figures (as `tablegen plot`) and the check's error maps "
                    "(PNG) into this folder")
 @click.option("--max-error", type=click.FloatRange(0, 100, min_open=True), default=None,
-              help="gate [% of mu N]: exit 1 if the creep max or the end-to-end p99 away from "
+              help="gate [% of mu N]: exit 3 if the creep max or the end-to-end p99 away from "
                    "jumps exceeds it")
 @click.option("--no-progress", is_flag=True, help="no progress bar")
 def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path, plot_dir,
@@ -62,6 +66,9 @@ def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path,
 
     Errors are in % of mu N (creep forces), mm / mrad (geometry). The direct FASTSIM runs at
     the table's own discretisation, so the numbers are interpolation errors of the table.
+
+    Exit code: 0 measured (and within --max-error), 3 measured and over --max-error, 1 an
+    error (e.g. a table that cannot be opened), 2 a wrong command line.
     """
     _writable(json_path, "--json")
     _writable(plot_dir, "--plot", folder=True)
@@ -84,7 +91,7 @@ def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path,
         if bad:
             for line in bad:
                 click.echo(f"FAIL: {line}", err=True)
-            raise SystemExit(1)
+            raise SystemExit(EXIT_GATE_FAILED)
         click.echo(f"PASS: creep max and end-to-end p99 within {max_error:g} % of mu N")
 
 

@@ -37,6 +37,7 @@ from tablegen.table.output import (
     OutputLock,
     check_output,
     creep_cache_entry,
+    output_format,
     read_creep_cache,
     work_dir,
 )
@@ -231,19 +232,22 @@ def _check_resources(config: BuildConfig, out: Path) -> None:
         )
 
 
-def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", workers: int = 1,
-          scheduler: str | object | None = None, resume: bool = False, force: bool = False,
-          progress: bool = True) -> BuildSummary:
+def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str | None = None,
+          workers: int = 1, scheduler: str | object | None = None, resume: bool = False,
+          force: bool = False, progress: bool = True) -> BuildSummary:
     """Build the table of ``config`` into ``out``.
 
-    ``workers`` local processes (1 = serial), or ``scheduler`` (a dask.distributed address or
-    Client). ``resume`` continues an interrupted build of the same configuration; ``force``
-    replaces an existing table. Returns a :class:`BuildSummary`.
+    ``fmt_name`` "zarr" or "hdf5", None: the one ``out``'s suffix names (.zarr, .h5, .hdf5;
+    `tablegen.table.output.output_format`, which refuses a mismatch). ``workers`` local
+    processes (1 = serial), or ``scheduler`` (a dask.distributed address or Client). ``resume``
+    continues an interrupted build of the same configuration; ``force`` replaces an existing
+    table. Returns a :class:`BuildSummary`.
     """
     if config.pose is None:
         raise GridError("BuildConfig.pose is required")
     t0 = time.perf_counter()
     out = Path(out)
+    fmt_name = output_format(out, fmt_name)
     work = work_dir(out)
     ident = config.identity()
     check_output(out, resume, force, config.describe())

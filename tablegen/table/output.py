@@ -18,7 +18,8 @@ from lookup.format import TableError, is_complete, read_root_attrs, storage_form
 from tablegen.errors import TablegenError
 
 __all__ = ["BuildError", "BuildLockedError", "NotATableError", "NothingToResume",
-           "OutputLock", "TableExistsError", "check_output", "lock_path", "work_dir"]
+           "OutputLock", "TableExistsError", "check_output", "lock_path", "output_format",
+           "work_dir"]
 
 
 class BuildError(TablegenError, RuntimeError):
@@ -39,6 +40,25 @@ class NothingToResume(BuildError):
 
 class BuildLockedError(BuildError):
     """Another build holds the output's lock (`OutputLock`): it is writing the same table."""
+
+
+#: Output suffixes and the container each names (`output_format`).
+SUFFIX_FORMATS = {".zarr": "zarr", ".h5": "hdf5", ".hdf5": "hdf5"}
+
+
+def output_format(out: Path, fmt_name: str | None) -> str:
+    """The container of a build's output: ``fmt_name`` ("zarr" or "hdf5") or, if None, the one
+    its suffix names (`SUFFIX_FORMATS`; another suffix: zarr). A suffix that names the other
+    container than ``fmt_name`` is refused (`BuildError`): ``--out x.h5 --format zarr`` would
+    write a zarr directory named x.h5."""
+    by_suffix = SUFFIX_FORMATS.get(Path(out).suffix.lower())
+    if fmt_name is None:
+        return by_suffix or "zarr"
+    if by_suffix not in (None, fmt_name):
+        raise BuildError(f"{out}: the suffix {Path(out).suffix!r} names a {by_suffix} table, "
+                         f"--format says {fmt_name}: give --out a matching suffix (.zarr for "
+                         "zarr, .h5 or .hdf5 for hdf5) or leave --format out")
+    return fmt_name
 
 
 def work_dir(out: Path) -> Path:
