@@ -86,7 +86,9 @@ def _write_group(group, mapping: Mapping[str, Any]) -> None:
 
 def _write_paths(group, mapping: Mapping[str, Any], records: bool) -> None:
     for path, value in mapping.items():
-        parts = [_name(p) for p in str(path).split("/")] if isinstance(path, str) else [path]
+        if not isinstance(path, str):
+            raise ValueError(f"{path!r} is not an array path")
+        parts = [_name(p) for p in path.split("/")]
         if records:
             if not isinstance(value, Mapping):
                 raise TypeError(f"{path!r}: {value!r} is not a table attribute value of the "

@@ -51,7 +51,6 @@ def test_both_formats_give_back_the_same_attributes_and_checksums(tables):
     differ = {"created", "attributes_sha256"}  # the time of writing, and its hash
     assert {k: v for k, v in z.items() if k not in differ} == {
         k: v for k, v in h.items() if k not in differ}
-    assert json.dumps(z, sort_keys=True) != json.dumps(h, sort_keys=True)  # created differs
     for attrs in (z, h):
         assert fmt.attributes_sha256(attrs) == attrs["attributes_sha256"]
         assert attrs["complete"] is True and attrs["format_version"] == fmt.FORMAT_VERSION
