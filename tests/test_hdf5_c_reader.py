@@ -41,7 +41,8 @@ def _compile_command(out: Path) -> list[str]:
 @pytest.fixture(scope="module")
 def reader(tmp_path_factory) -> Path:
     exe = tmp_path_factory.mktemp("c-reader") / "read_table"
-    proc = subprocess.run(_compile_command(exe), capture_output=True, text=True)
+    proc = subprocess.run(_compile_command(exe), capture_output=True, text=True,
+                          cwd=exe.parent)  # h5cc leaves its object file in the working folder
     assert proc.returncode == 0, proc.stderr
     return exe
 
