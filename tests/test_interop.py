@@ -152,8 +152,9 @@ def test_the_builders_table_has_flags_labels_and_every_attribute_documented(quic
 
     root = zarr.open_group(str(quick_table), mode="r")
     valid = root["pose/valid"]
-    assert valid.attrs["flag_values"] == [0, 1]
-    assert valid.attrs["flag_meanings"] == "no_contact contact"
+    assert valid.attrs["flag_values"] == [0, 1, 2]
+    assert valid.attrs["flag_meanings"] == "no_contact contact continued"
+    assert set(np.unique(valid[...])) <= {0, 1, 2}
     assert list(root["creep/component"][...]) == list(fmt.CREEP_COMPONENTS)
     attrs = fmt.read_root_attrs(quick_table)
     documented = set(re.findall(r"`([A-Za-z_0-9.]+)`", FORMAT_MD))
