@@ -37,6 +37,7 @@ from tablegen.table.output import (
     OutputLock,
     check_output,
     creep_cache_entry,
+    output_format,
     read_creep_cache,
     work_dir,
 )
@@ -231,19 +232,22 @@ def _check_resources(config: BuildConfig, out: Path) -> None:
         )
 
 
-def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str = "zarr", workers: int = 1,
-          scheduler: str | object | None = None, resume: bool = False, force: bool = False,
-          progress: bool = True) -> BuildSummary:
+def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str | None = None,
+          workers: int = 1, scheduler: str | object | None = None, resume: bool = False,
+          force: bool = False, progress: bool = True) -> BuildSummary:
     """Build the table of ``config`` into ``out``.
 
-    ``workers`` local processes (1 = serial), or ``scheduler`` (a dask.distributed address or
-    Client). ``resume`` continues an interrupted build of the same configuration; ``force``
-    replaces an existing table. Returns a :class:`BuildSummary`.
+    ``fmt_name`` "zarr" or "hdf5", None: the one ``out``'s suffix names (.zarr, .h5, .hdf5;
+    `tablegen.table.output.output_format`, which refuses a mismatch). ``workers`` local
+    processes (1 = serial), or ``scheduler`` (a dask.distributed address or Client). ``resume``
+    continues an interrupted build of the same configuration; ``force`` replaces an existing
+    table. Returns a :class:`BuildSummary`.
     """
     if config.pose is None:
         raise GridError("BuildConfig.pose is required")
     t0 = time.perf_counter()
     out = Path(out)
+    fmt_name = output_format(out, fmt_name)
     work = work_dir(out)
     ident = config.identity()
     check_output(out, resume, force, config.describe())
@@ -415,7 +419,8 @@ def _put(w: TableWriter, path: str, spec: fmt.ArraySpec, values: np.ndarray,
     """Create array ``path`` with the format's dims/units/long name and store ``values``."""
     values = np.asarray(values, dtype=spec.dtype)
     w.require_array(path, values.shape, spec.dtype, chunks or values.shape, spec.dims, spec.units,
-                    spec.long_name, fill_value=0 if values.dtype.kind in "iu" else np.nan)
+                    spec.long_name, fill_value=0 if values.dtype.kind in "iu" else np.nan,
+                    flag_meanings=spec.flag_meanings)
     w.write(path, (slice(None),) * values.ndim, values)
 
 
@@ -469,6 +474,7 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
     for name, spec in fmt.CREEP_COORDS.items():
         _put(w, fmt.creep_path(name), spec, ax[name])
     _put(w, fmt.creep_path("F"), fmt.CREEP_F, F, (1,) + F.shape[1:])
+    _put(w, fmt.creep_path("component"), fmt.CREEP_COMPONENT, np.array(fmt.CREEP_COMPONENTS))
 
     # c_ij over ln(a/b), spanning the creep axis and every contact of the pose table and the
     # values continued from them (an interpolated a1/b1 lies between the corners' values, so
