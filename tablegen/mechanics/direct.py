@@ -47,7 +47,8 @@ def contact_properties(A: np.ndarray, B: np.ndarray, hertz_ok: np.ndarray,
     Returns arrays of the input shape: ``a1``, ``b1`` (m/N^(1/3)), ``k_hertz`` (N/m^1.5),
     ``a_over_b``, ``c11``, ``c22``, ``c23`` (-); NaN where there is no contact or no Hertzian
     centre (``hertz_ok`` False, or A/B beyond Hertz's supported range: a nearly conformal
-    contact, as a gap minimum becomes just before it folds away). Ellipses beyond Kalker's table use his slender asymptotes.
+    contact, as a gap minimum becomes just before it folds away). Ellipses beyond Kalker's
+    table use his slender asymptotes.
     """
     ok = np.asarray(hertz_ok, dtype=bool) & np.isfinite(A) & np.isfinite(B) & (A > 0) & (B > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
