@@ -279,9 +279,10 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     ``FOLD_SUBSTEPS`` sub-steps of the edge with ``contacts_at`` (the pose-table fields at poses
     (ty, roll, yaw), (n, ncand) each). Its margin, linear near the fold, gives the fold's place
     on the edge (extrapolated from the last two points where the contact exists, within the
-    next sub-step); the continued margin puts the zero of the edge's linear interpolation
-    there, and every other field goes through its value at the last point (a chord near the
-    fold, where the fields move like the square root of the distance to it). Returns
+    next sub-step); the continued margin is that line's value at the far node (where the
+    contact is not found at a sub-step, none: `continue_slots` extrapolates from the nodes),
+    and every other field goes through its value at the last point (a chord near the fold,
+    where the fields move like the square root of the distance to it). Returns
     name -> (nty, nroll, nyaw, nslot) seeds, NaN where there is none (several edges into one
     node: their mean).
     """
@@ -308,7 +309,7 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             for d, ax in enumerate(axes)]
     res = contacts_at(*pose)
     total = {k: np.zeros(present.shape) for k in values}
-    count = np.zeros(present.shape)
+    count = {k: np.zeros(present.shape) for k in values}
     for e, (p, a, s) in enumerate(edges):
         at = (*p, s)
         yw, yr = values["y_wheel"][at], values["y_rail"][at]
@@ -323,24 +324,22 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             lam.append(f[m])
             marg.append(res[margin][r, k])
             last = (r, k)
-        if len(lam) >= 2 and marg[-1] < marg[-2]:  # the margin falls towards the fold
-            cross = lam[-1] + marg[-1] * (lam[-1] - lam[-2]) / (marg[-2] - marg[-1])
-        else:
-            cross = lam[-1] + 0.5 / FOLD_SUBSTEPS
-        cross = min(max(cross, lam[-1]), lam[-1] + 1.0 / FOLD_SUBSTEPS, 1.0 - 1e-3)
-        m0 = max(values[margin][at], 1e-12)
         node = (*a, s)
-        total[margin][node] += -m0 * (1.0 - cross) / cross
-        for name in values:
-            if name == margin:
-                continue
-            v0 = values[name][at]
-            total[name][node] += (v0 if last is None
-                                  else v0 + (res[name][last] - v0) / lam[-1])
-        count[node] += 1
+        if len(lam) >= 2 and marg[-1] < marg[-2]:  # the margin falls towards the fold
+            # the line through the last two points, its zero at most one sub-step further
+            zero = lam[-1] + marg[-1] * (lam[-1] - lam[-2]) / (marg[-2] - marg[-1])
+            zero = min(zero, lam[-1] + 1.0 / FOLD_SUBSTEPS, 1.0 - 1e-3)
+            total[margin][node] += marg[-1] * (1.0 - (1.0 - lam[-1]) / (zero - lam[-1]))
+            count[margin][node] += 1
+        if last is not None:
+            for name in values:
+                if name != margin:
+                    v0 = values[name][at]
+                    total[name][node] += v0 + (res[name][last] - v0) / lam[-1]
+                    count[name][node] += 1
     with np.errstate(invalid="ignore"):
         for name in values:
-            out[name] = np.where(count > 0, total[name] / count, np.nan)
+            out[name] = np.where(count[name] > 0, total[name] / count[name], np.nan)
     return out
 
 
