@@ -271,6 +271,8 @@ class Table:
         except ValueError as e:
             raise TableError(f"{where}: {e}") from None
         parts = layout.unpack(self._pk)
+        #: (ty, roll, yaw, slot) uint8 pose/valid codes (`lookup.format.VALID_CONTACT`, ...)
+        self.pose_codes: np.ndarray = valid
         #: (ty, roll, yaw, slot) bool: the slot holds a contact at the node
         self.pose_valid: np.ndarray = valid == fmt.VALID_CONTACT
         self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, as in the block

@@ -40,7 +40,7 @@ def _with_creep_offset(table, offset: float):
     t = copy.copy(table)
     F = table.F.copy()
     F[..., 0] += offset
-    t._pk = layout.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_valid,
+    t._pk = layout.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_codes,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
                          table.G, table.kalker_log_ab, table.kalker_c)
     t.F = layout.unpack(t._pk)["F"]

@@ -180,36 +180,40 @@ def _ref_geometry(table, ty, roll, yaw, right, nan_outside):
 
 
 def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
+    """Trilinear over the 8 corners (a slot's continued values included); a slot with a
+    contact at some corners is valid where its interpolated fold margin is >= 0, one with a
+    contact at every corner always; where none is, the slot of largest margin."""
     vals = table.pose_values
     pv = table.pose_valid
     ns = table.nslot
+    held = vals[..., POSE_FIELD_INDEX["k_hertz"]] != 0.0
     acc = np.zeros((n, ns, layout.NFIELD))
     mag = np.zeros((n, ns, layout.NFIELD))
-    wv = np.zeros((n, ns))
+    some = np.zeros((n, ns), dtype=bool)
+    every = np.ones((n, ns), dtype=bool)
     for c in np.ndindex(2, 2, 2):
         idx, w = [], np.ones(n)
         for d, (i, t, _) in enumerate(cells):
             step = min(c[d], axes[d].size - 1)
             idx.append(i + step)
             w = w * (t if c[d] else 1.0 - t)
-        on = pv[idx[0], idx[1], idx[2]]  # (n, nslot)
-        wc = np.where(on, w[:, None], 0.0)
-        v = np.where(on[..., None], vals[idx[0], idx[1], idx[2]], 0.0)
-        acc += wc[..., None] * v
-        mag += wc[..., None] * np.abs(v)
-        wv += wc
-    valid = wv >= 0.5
-    none = ~valid.any(axis=1) & (wv.max(axis=1) > 0)
-    valid[none, np.argmax(wv[none], axis=1)] = True
+        on = pv[idx[0], idx[1], idx[2]]  # (n, nslot): a contact at this corner
+        v = np.where(held[idx[0], idx[1], idx[2]][..., None], vals[idx[0], idx[1], idx[2]], 0.0)
+        acc += w[:, None, None] * v
+        mag += w[:, None, None] * np.abs(v)
+        some |= on
+        every &= on
+    margin = np.where(some, acc[..., POSE_FIELD_INDEX["margin"]], -np.inf)
+    valid = some & (every | (margin >= 0.0))
+    none = ~valid.any(axis=1) & some.any(axis=1)
+    valid[none, np.argmax(margin[none], axis=1)] = True
     if nan_outside:
         valid[outside] = False
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fields = acc / wv[..., None]
-        scale = mag / wv[..., None]
+    fields = acc.copy()
     fields[~valid] = np.nan
     if right:
         fields[..., POSE_FIELD_INDEX["y_contact"]] *= -1.0
-    return fields, scale, valid, outside
+    return fields, mag, valid, outside
 
 
 def _ref_creep(table, ab, ux, uy, uphi):

@@ -335,7 +335,8 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             for name in values:
                 if name != margin:
                     v0 = values[name][at]
-                    total[name][node] += v0 + (res[name][last] - v0) / lam[-1]
+                    with np.errstate(invalid="ignore"):  # inf radii: NaN, not a seed
+                        total[name][node] += v0 + (res[name][last] - v0) / lam[-1]
                     count[name][node] += 1
     with np.errstate(invalid="ignore"):
         for name in values:
