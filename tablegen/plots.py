@@ -434,11 +434,86 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
     return paths
 
 
+JUMP_WINDOWS = ((0.0e-3, 0.6e-3), (4.7e-3, 5.3e-3), (5.95e-3, 6.55e-3))
+"""ty windows (m) of `jump_sweep`: around the S1002/UIC60 tread jumps (0.23 mm, the second
+tread contact folding away at 0.48 mm) and the two-point and flange contacts (4.99, 6.26 mm)."""
+
+
+def jump_sweep(table, model, windows=JUMP_WINDOWS, step: float = 0.01e-3, N: float = 60e3,
+               mu: float = 0.3, eta: float = 1e-3) -> list[dict]:
+    """Quasi-static sweeps of the left wheel over ty (m) at roll = yaw = 0 through the table and
+    through the direct path of ``model`` (`tablegen.check.DirectModel`): load ``N`` (N),
+    friction ``mu``, lateral creepage ``eta`` (-) at every contact. Per window a dict: ``ty``
+    (n,); ``table`` and ``direct``, each with per-pose ``Fy_track`` (N, the wheel's lateral
+    force in the track frame, `lookup.physics.track_forces`) and per-contact lists of
+    (ty, N_k (N), y_wheel (m)) points."""
+    from lookup.physics import track_forces
+    from tablegen.check.sections import direct_forces
+
+    lo, hi = float(table.ty[0]), float(table.ty[-1])
+    out = []
+    for a, b in windows:
+        a, b = max(a, lo), min(b, hi)
+        if b <= a:
+            continue
+        ty = np.arange(a, b + 0.5 * step, step)
+        res = table.forces(ty, 0.0, 0.0, 0.0, eta, 0.0, mu, N=N, outside="clamp")
+        geo = table.geometry(ty, 0.0, 0.0, outside="clamp")
+        on = res["valid"] & (res["N"] > 0)
+        tab = {"Fy_track": res["Fy_track"],
+               "points": [(t, n, y) for i, t in enumerate(ty)
+                          for n, y in zip(res["N"][i][on[i]], geo["y_wheel"][i][on[i]],
+                                          strict=True)]}
+        fy, pts = np.full(ty.size, np.nan), []
+        for i, t in enumerate(ty):
+            try:
+                d = direct_forces(model, float(t), 0.0, 0.0, N, 0.0, eta, 0.0, mu)
+            except ValueError:
+                continue
+            fy[i] = sum(track_forces(f, n, g, False)[0]
+                        for f, n, g in zip(d.Fy, d.N, d.gamma, strict=True))
+            pts += [(t, n, y) for n, y in zip(d.N, d.y_wheel, strict=True)]
+        out.append({"ty": ty, "table": tab, "direct": {"Fy_track": fy, "points": pts}})
+    return out
+
+
+def plot_jump_sweep(sweeps: list[dict], path: str | os.PathLike, title: str | None = None
+                    ) -> Figure:
+    """`jump_sweep` as three rows over ty (mm), one column per window: the contacts' normal
+    loads N_k (kN), the wheel's lateral force Fy_track (kN), the contacts' positions on the
+    wheel profile (mm); the table as dots, the direct path as rings. Returns the figure."""
+    fig = Figure(figsize=(4.0 * len(sweeps), 8.5))
+    axs = np.asarray(fig.subplots(3, len(sweeps), squeeze=False))
+    for j, sw in enumerate(sweeps):
+        ty = 1e3 * sw["ty"]
+        for key, style in (("table", dict(marker=".", ls="none", color="C0", ms=3)),
+                           ("direct", dict(marker="o", ls="none", color="C3", ms=4,
+                                           mfc="none", mew=0.7))):
+            pts = np.array(sw[key]["points"]).reshape(-1, 3)
+            label = "table (lookup)" if key == "table" else "direct path"
+            axs[0, j].plot(1e3 * pts[:, 0], 1e-3 * pts[:, 1], label=label, gid=key, **style)
+            axs[1, j].plot(ty, 1e-3 * sw[key]["Fy_track"], gid=key, **style)
+            axs[2, j].plot(1e3 * pts[:, 0], 1e3 * pts[:, 2], gid=key, **style)
+        for i, yl in enumerate(("contact loads N_k (kN)", "wheel lateral force (kN)",
+                                "contact on the wheel y_w (mm)")):
+            axs[i, j].grid(alpha=0.3)
+            if j == 0:
+                axs[i, j].set_ylabel(yl)
+        axs[2, j].set_xlabel("lateral shift ty (mm)")
+    axs[0, 0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    return fig
+
+
 def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     """All figures of a table into ``out_dir``: contact angle function with the jumps
     (Fig. 4.17, from the table's profiles and placement), Δr and conicity (the table's
     wheelset group), contact points on the profiles, creep saturation, creep curves of the
-    centred tread contact against the direct FASTSIM. Returns the paths."""
+    centred tread contact against the direct FASTSIM, quasi-static sweeps through the contact
+    jumps against the direct path. Returns the paths."""
     from pathlib import Path
 
     from tablegen.check import direct_model
@@ -477,6 +552,12 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     if curves is not None:
         p = out / "creep_curves.png"
         plot_creep_curves(curves, p, title=f"creep curves, {desc}")
+        paths.append(str(p))
+    sweeps = jump_sweep(table, model)
+    if sweeps:
+        p = out / "contact_jumps.png"
+        plot_jump_sweep(sweeps, p, title=f"quasi-static sweeps through the contact jumps, "
+                        f"roll = yaw = 0, N = 60 kN, η = 1e-3, μ = 0.3; {desc}")
         paths.append(str(p))
     return paths
 

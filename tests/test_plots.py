@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -37,8 +38,8 @@ def test_plot_command_writes_every_figure(quick_table, check_json, tmp_path):
                                     "--check", str(check_json)])
     assert res.exit_code == 0, res.output
     names = {"contact_angle.png", "delta_r_conicity.png", "contact_points.png",
-             "creep_saturation.png", "creep_curves.png", "check_creep_errors.png",
-             "check_end_to_end_errors.png"}
+             "creep_saturation.png", "creep_curves.png", "contact_jumps.png",
+             "check_creep_errors.png", "check_end_to_end_errors.png"}
     assert {p.name for p in tmp_path.iterdir()} == names
     assert all(_is_png(tmp_path / n) for n in names)
 
@@ -96,3 +97,28 @@ def test_dash_h_is_help_for_the_group_and_every_command():
     for args in ([], ["build"], ["check"], ["geometry"], ["plot"]):
         res = CliRunner().invoke(main, [*args, "-h"])
         assert res.exit_code == 0 and res.output.startswith("Usage:"), (args, res.output)
+
+
+def test_jump_sweep_equals_the_direct_path_at_nodes_and_a_contact_appears_from_zero(
+        quick_table, tmp_path):
+    """Quasi-static sweep through the two-point contact of the quick table (1 mm ty step): at
+    the grid nodes the table's contact loads are the direct path's; the second contact
+    (flange root, y_w < -25 mm), appearing inside the cell [4, 5] mm, is served from (near)
+    zero load rising, as the direct path has it; the figure is written."""
+    from tablegen.check import direct_model
+    from tablegen.plots import jump_sweep, plot_jump_sweep
+
+    table = open_table(quick_table)
+    sweep = jump_sweep(table, direct_model(table), windows=((4.0e-3, 6.0e-3),), step=0.05e-3)
+    tab, direct = (np.array(sweep[0][k]["points"]) for k in ("table", "direct"))
+    for node in (4e-3, 5e-3, 6e-3):
+        got = np.sort(tab[np.isclose(tab[:, 0], node, rtol=0, atol=1e-9), 1])
+        want = np.sort(direct[np.isclose(direct[:, 0], node, rtol=0, atol=1e-9), 1])
+        np.testing.assert_allclose(got, want, rtol=1e-9)
+    new = tab[tab[:, 2] < -25e-3]
+    first = new[np.argsort(new[:, 0])][:4, 1]
+    assert first[0] < 0.02 * 60e3 and np.all(np.diff(first) > 0)
+    assert direct[direct[:, 2] < -25e-3][:, 0].min() == pytest.approx(new[:, 0].min())
+    p = tmp_path / "jumps.png"
+    plot_jump_sweep(sweep, p)
+    assert _is_png(p)
