@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -240,6 +241,13 @@ def test_cli_quick_build_and_bad_input(tmp_path):
     res = runner.invoke(main, ["build", "S1002", "UIC60", "--quick", "--out", str(out), "--resume"])
     assert res.exit_code == 0 and "nothing to resume" in res.output  # `make demo` run twice
     assert fmt.read_root_attrs(out)["manifest"] == before
+    meta = out / "zarr.json"  # a complete table an older tablegen wrote: rebuild, not "done"
+    doc = json.loads(meta.read_text())
+    doc["attributes"]["format_version"] = fmt.FORMAT_VERSION - 1
+    meta.write_text(json.dumps(doc))
+    res = runner.invoke(main, ["build", "S1002", "UIC60", "--quick", "--out", str(out), "--resume"])
+    assert res.exit_code == 1 and f"format_version {fmt.FORMAT_VERSION - 1}" in res.output
+    assert "--force" in res.output and "nothing to resume" not in res.output
     res = runner.invoke(main, ["build", "S1002", "NOPE", "--quick", "--out", str(tmp_path / "x")])
     assert res.exit_code != 0 and "UIC60" in res.output  # lists what exists
     res = runner.invoke(main, ["build", "S1002", "UIC60", "--ty", "5:-5:1",

@@ -14,7 +14,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from lookup.format import TableError, is_complete, read_root_attrs, storage_format
+from lookup.format import (
+    FORMAT_VERSION,
+    TableError,
+    is_complete,
+    read_root_attrs,
+    storage_format,
+)
 from tablegen.errors import TablegenError
 
 __all__ = ["BuildError", "BuildLockedError", "NotATableError", "NothingToResume",
@@ -73,7 +79,8 @@ def check_output(out: Path, resume: bool, force: bool,
     An existing table is replaced only with ``force`` and finished only with ``resume``
     (`TableExistsError`); ``resume`` and ``force`` together contradict each other
     (`BuildError`); a complete table with no work folder has nothing to resume
-    (`NothingToResume`); with ``description`` (`BuildConfig.describe`), ``resume`` of a table
+    (`NothingToResume`), and one of another format version must be rebuilt (`BuildError`);
+    with ``description`` (`BuildConfig.describe`), ``resume`` of a table
     of another configuration is refused, naming what differs (`BuildError`); an existing path
     that is not a table (a user's folder or file) is never touched, whatever the options
     (`NotATableError`, before anything is written); the nearest existing folder on the way to
@@ -97,6 +104,15 @@ def check_output(out: Path, resume: bool, force: bool,
             raise TableExistsError(f"{out}: a complete table exists; use --force to replace it")
         raise TableExistsError(f"{out}: an incomplete table exists (an interrupted build); use "
                                "--force to replace it, --resume to finish it")
+    if resume and out.exists() and is_complete(out):
+        try:
+            version = read_root_attrs(out).get("format_version")
+        except TableError:  # an old HDF5 table's attributes may not read: it is not ours
+            version = None
+        if version != FORMAT_VERSION:
+            raise BuildError(f"{out} is a complete table of format_version {version!r}; this "
+                             f"tablegen writes format_version {FORMAT_VERSION} (the lookup "
+                             "reads no other): rebuild it with --force")
     if resume and out.exists() and description is not None:
         _check_same_configuration(out, description)
     if resume and out.exists() and is_complete(out) and not work_dir(out).exists():
