@@ -141,8 +141,9 @@ POSE_FIELDS: dict[str, ArraySpec] = {
     "R_wheel": ArraySpec(POSE_DIMS, "m", "transverse radius of the wheel, positive convex"),
     "R_rail": ArraySpec(POSE_DIMS, "m", "transverse radius of the rail, positive convex"),
     "a_over_b": ArraySpec(POSE_DIMS, "1", "ellipse ratio a/b"),
-    "margin": ArraySpec(POSE_DIMS, "m^(2/3)",
-                        "fold margin: the contact exists where > 0, zero where it folds away"),
+    "margin": ArraySpec(POSE_DIMS, "1",
+                        "fold margin: signed distance to the contact's fold in grid steps, "
+                        ">= 0 where the contact exists"),
 }
 #: Optional pose fields (stored by some builders, not used by the runtime: Mz comes from the
 #: creep table).

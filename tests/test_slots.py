@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from tablegen.table.slots import assign_slots, continue_slots, scatter_to_slots
+from tablegen.table.slots import assign_slots, continue_slots, fold_distance, scatter_to_slots
 
 MM = 1e-3
 
@@ -145,3 +145,37 @@ def test_a_contact_that_stops_without_a_fold_is_cut_half_way():
     values = {"margin": np.where(present, 1e-4, np.nan)}
     continue_slots(values, present)
     assert values["margin"][2, 0, 0, 0] == -1e-4
+
+
+def test_fold_distance_puts_the_zero_where_the_folds_cross_the_edges():
+    """A planar fold surface x + 0.5 y = 2.3 (index space) cut on every crossing edge: the
+    sign is the side; a node with crossings on both axes has the plane's distance (one with
+    a crossing on one axis only, the distance along it, which is more); the linear
+    interpolation along each crossing edge is zero within a tenth of the edge of the
+    crossing."""
+    shape = (6, 5, 1, 1)
+    i, j, _, _ = np.indices(shape)
+    level = 2.3 - (i + 0.5 * j)  # > 0: the contact's side
+    present = level > 0
+    crossings = []
+    for axis, step in ((0, (1, 0)), (1, (0, 1))):
+        for p in zip(*np.nonzero(present[..., 0, 0]), strict=True):
+            a = (p[0] + step[0], p[1] + step[1])
+            if a[0] < shape[0] and a[1] < shape[1] and not present[(*a, 0, 0)]:
+                lp, la = level[(*p, 0, 0)], level[(*a, 0, 0)]
+                crossings.append(((*p, 0), (*a, 0), 0, axis, lp / (lp - la)))
+    d = fold_distance(present, crossings)
+    assert (d[present] > 0).all() and (d[~present] <= 0).all()
+    want = np.abs(level) / np.hypot(1.0, 0.5)
+    axes_cut = {}
+    for p, a, s, axis, _ in crossings:
+        for n in (p, a):
+            axes_cut.setdefault((*n, s), set()).add(axis)
+    for node, cut in axes_cut.items():
+        if cut == {0, 1}:
+            np.testing.assert_allclose(abs(d[node]), want[node], rtol=1e-12)
+        else:
+            assert abs(d[node]) >= want[node] - 1e-12
+    for p, a, s, _, z in crossings:
+        dp, da = d[(*p, s)], d[(*a, s)]
+        assert abs(dp / (dp - da) - z) < 0.1

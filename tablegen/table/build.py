@@ -41,7 +41,13 @@ from tablegen.table.output import (
     read_creep_cache,
     work_dir,
 )
-from tablegen.table.slots import assign_slots, continue_slots, fold_seeds, scatter_to_slots
+from tablegen.table.slots import (
+    assign_slots,
+    continue_slots,
+    fold_distance,
+    fold_seeds,
+    scatter_to_slots,
+)
 from tablegen.table.writer import TableWriter
 
 SIGN_CONVENTION = (
@@ -458,10 +464,13 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
     slotted = {name: scatter_to_slots(raw[name], slots, nslots) for name in fmt.POSE_FIELDS}
     valid = np.isfinite(slotted["y_wheel"])
     slotted["margin"][valid] = np.maximum(slotted["margin"][valid], 0.0)
-    seeds = fold_seeds(slotted, valid, (axes["ty"], axes["roll"], axes["yaw"]),
-                       lambda t, r, y: pose_contacts(config.wheel, config.rail, t, r, y,
-                                                     config.placement, config.material, mc))
+    seeds, crossings = fold_seeds(slotted, valid, (axes["ty"], axes["roll"], axes["yaw"]),
+                                  lambda t, r, y: pose_contacts(config.wheel, config.rail, t, r,
+                                                                y, config.placement,
+                                                                config.material, mc))
     continued = continue_slots(slotted, valid, seeds=seeds)
+    # the stored margin: the signed distance to the fold (its zero where the search put it)
+    slotted["margin"] = np.where(valid | continued, fold_distance(valid, crossings), np.nan)
     for name, spec in fmt.POSE_FIELDS.items():
         _put(w, fmt.pose_path(name), spec, slotted[name], chunks)
     code = np.where(valid, fmt.VALID_CONTACT, np.where(continued, fmt.VALID_CONTINUED,

@@ -264,15 +264,17 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
     return continued
 
 
-FOLD_SUBSTEPS = 4
+FOLD_SUBSTEPS = 32
 """Sub-steps of a grid edge over which `fold_seeds` follows a contact towards its fold."""
 
 
 def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
                axes: tuple[np.ndarray, ...],
                contacts_at: Callable[[np.ndarray, np.ndarray, np.ndarray], dict],
-               tol: float = 2.0e-3, margin: str = "margin") -> dict[str, np.ndarray]:
-    """Continued values at the nodes next to a fold, from a search inside the edge.
+               tol: float = 2.0e-3, margin: str = "margin"
+               ) -> tuple[dict[str, np.ndarray], list[tuple]]:
+    """Continued values at the nodes next to a fold, and the folds' places on the grid edges,
+    from a search inside the edges.
 
     On every grid edge from a node where a slot holds a contact to one where it does not, the
     contact is followed (nearest candidate within ``tol`` of wheel plus rail position) over the
@@ -282,9 +284,11 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     next sub-step); the continued margin is that line's value at the far node (where the
     contact is not found at a sub-step, none: `continue_slots` extrapolates from the nodes),
     and every other field goes through its value at the last point (a chord near the fold,
-    where the fields move like the square root of the distance to it). Returns
-    name -> (nty, nroll, nyaw, nslot) seeds, NaN where there is none (several edges into one
-    node: their mean).
+    where the fields move like the square root of the distance to it). Returns (seeds,
+    crossings): name -> (nty, nroll, nyaw, nslot) seeds, NaN where there is none (several
+    edges into one node: their mean); per edge (node with the contact, node without, slot,
+    axis, the fold's place as a fraction of the edge from the first node), for
+    `fold_distance`.
     """
     grid = present.shape[:3]
     edges = []  # (node with the contact, node without, slot)
@@ -300,17 +304,18 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
                 p = tuple(i[:3]) if step > 0 else tuple(i[:3] + np.eye(3, dtype=int)[axis])
                 a = list(p)
                 a[axis] += step
-                edges.append((p, tuple(a), int(i[3])))
+                edges.append((p, tuple(a), int(i[3]), axis))
     out = {k: np.full(present.shape, np.nan) for k in values}
+    crossings = []
     if not edges:
-        return out
+        return out, crossings
     f = np.arange(1, FOLD_SUBSTEPS) / FOLD_SUBSTEPS
-    pose = [np.concatenate([ax[p[d]] + f * (ax[a[d]] - ax[p[d]]) for p, a, _ in edges])
+    pose = [np.concatenate([ax[p[d]] + f * (ax[a[d]] - ax[p[d]]) for p, a, _, _ in edges])
             for d, ax in enumerate(axes)]
     res = contacts_at(*pose)
     total = {k: np.zeros(present.shape) for k in values}
     count = {k: np.zeros(present.shape) for k in values}
-    for e, (p, a, s) in enumerate(edges):
+    for e, (p, a, s, axis) in enumerate(edges):
         at = (*p, s)
         yw, yr = values["y_wheel"][at], values["y_rail"][at]
         lam, marg, last = [0.0], [values[margin][at]], None
@@ -331,6 +336,9 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             zero = min(zero, lam[-1] + 1.0 / FOLD_SUBSTEPS, 1.0 - 1e-3)
             total[margin][node] += marg[-1] * (1.0 - (1.0 - lam[-1]) / (zero - lam[-1]))
             count[margin][node] += 1
+        else:  # gone (or not folding) within the next sub-step: half-way to it
+            zero = min(lam[-1] + 0.5 / FOLD_SUBSTEPS, 1.0 - 1e-3)
+        crossings.append((p, a, s, axis, zero))
         if last is not None:
             for name in values:
                 if name != margin:
@@ -341,7 +349,32 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     with np.errstate(invalid="ignore"):
         for name in values:
             out[name] = np.where(count[name] > 0, total[name] / count[name], np.nan)
-    return out
+    return out, crossings
+
+
+def fold_distance(present: np.ndarray, crossings: list[tuple], far: float = 2.0) -> np.ndarray:
+    """Signed distance (grid steps, in index space) of every node to its slot's fold surface,
+    > 0 where the slot holds a contact: the table's ``margin``, whose trilinear interpolation
+    then crosses zero where the folds cross the cell's edges (exactly for a plane).
+
+    From the ``crossings`` of `fold_seeds`: per node and axis the nearest fold on its edges
+    (fraction z of the edge), the distance to the plane with those axis intercepts
+    1 / sqrt(sum 1 / z_axis^2), then at most one step more than a face neighbour's, capped at
+    ``far``. ``present`` (nty, nroll, nyaw, nslot) bool. Returns an array of that shape."""
+    shape = present.shape
+    lam = np.full((3,) + shape, np.inf)
+    for p, a, s, axis, z in crossings:
+        lam[axis][(*p, s)] = min(lam[axis][(*p, s)], z)
+        lam[axis][(*a, s)] = min(lam[axis][(*a, s)], 1.0 - z)
+    with np.errstate(divide="ignore"):
+        d = 1.0 / np.sqrt((1.0 / lam**2).sum(axis=0))
+    for _ in range(2):
+        for axis in range(3):
+            for step in (1, -1):
+                nb, ok = _shift(d, np.ones(shape, dtype=bool), axis, step)
+                d = np.where(ok, np.minimum(d, nb + 1.0), d)
+    d = np.minimum(d, far)
+    return np.where(present, d, -d)
 
 
 def _shift(v: np.ndarray, filled: np.ndarray, axis: int, step: int
