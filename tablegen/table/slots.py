@@ -283,8 +283,9 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     on the edge (extrapolated from the last two points where the contact exists, within the
     next sub-step); the continued margin is that line's value at the far node (where the
     contact is not found at a sub-step, none: `continue_slots` extrapolates from the nodes),
-    and every other field goes through its value at the last point (a chord near the fold,
-    where the fields move like the square root of the distance to it). Returns (seeds,
+    and every other field is the line from the node that fits its values at the sub-steps
+    best (least squares: near the fold the fields move like the square root of the distance
+    to it). Returns (seeds,
     crossings): name -> (nty, nroll, nyaw, nslot) seeds, NaN where there is none (several
     edges into one node: their mean); per edge (node with the contact, node without, slot,
     axis, the fold's place as a fraction of the edge from the first node), for
@@ -318,7 +319,7 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     for e, (p, a, s, axis) in enumerate(edges):
         at = (*p, s)
         yw, yr = values["y_wheel"][at], values["y_rail"][at]
-        lam, marg, last = [0.0], [values[margin][at]], None
+        lam, marg, found = [0.0], [values[margin][at]], []
         for m in range(f.size):
             r = e * f.size + m
             cost = np.abs(res["y_wheel"][r] - yw) + np.abs(res["y_rail"][r] - yr)
@@ -328,7 +329,7 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             yw, yr = res["y_wheel"][r, k], res["y_rail"][r, k]
             lam.append(f[m])
             marg.append(res[margin][r, k])
-            last = (r, k)
+            found.append((r, k))
         node = (*a, s)
         if len(lam) >= 2 and marg[-1] < marg[-2]:  # the margin falls towards the fold
             # the line through the last two points, its zero at most one sub-step further
@@ -339,12 +340,15 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
         else:  # gone (or not folding) within the next sub-step: half-way to it
             zero = min(lam[-1] + 0.5 / FOLD_SUBSTEPS, 1.0 - 1e-3)
         crossings.append((p, a, s, axis, zero))
-        if last is not None:
+        if found:
+            x = np.array(lam[1:])
+            rows, cols = (np.array(v) for v in zip(*found, strict=True))
             for name in values:
                 if name != margin:
                     v0 = values[name][at]
                     with np.errstate(invalid="ignore"):  # inf radii: NaN, not a seed
-                        total[name][node] += v0 + (res[name][last] - v0) / lam[-1]
+                        slope = np.sum(x * (res[name][rows, cols] - v0)) / np.sum(x * x)
+                    total[name][node] += v0 + slope
                     count[name][node] += 1
     with np.errstate(invalid="ignore"):
         for name in values:
