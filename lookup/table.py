@@ -532,10 +532,18 @@ def _broadcast_poses(ty, roll, yaw) -> tuple[tuple[int, ...], tuple[np.ndarray, 
 
 
 def _broadcast_to(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a C-contiguous, writable float64 array of ``shape`` (the kernels only read
+    it): a scalar, a broadcast and a full array all give the kernels one numba type, so one
+    compilation of the forces pipeline (about a minute), the one a direct `forces_kernel`
+    call with the user's own arrays compiles too, not one per mix of inputs (a read-only
+    broadcast view of a full array was one more type)."""
     v = np.asarray(value, dtype=np.float64)
     if v.ndim == 0:
         return np.full(shape, v)
     try:
-        return np.ascontiguousarray(np.broadcast_to(v, shape))
+        b = np.broadcast_to(v, shape)
     except ValueError:
         raise ValueError(f"{name} of shape {v.shape} does not broadcast to {shape}") from None
+    if v.shape == shape and v.flags.c_contiguous and v.flags.writeable:
+        return v
+    return np.array(b, order="C")
