@@ -87,6 +87,16 @@ def _forces_inputs(table, rng, n):
     return xi, eta, phi, mu, load
 
 
+def _pk(fn, table):
+    """The packed table for ``fn``: the batch kernels get ``kernel_args()`` (read-only, as from
+    `lookup.table`); the per-point loops a writable copy of it, the buffer type a C host passes
+    (`lookup.cabi`), so the per-point kernels compile once for this file, tests/test_cabi.py
+    and tests/test_layout_check.py (the same values: the comparison is bit for bit)."""
+    pk = table.kernel_args()
+    return pk if fn in (pipelines.creep_kernel, pipelines.geometry_kernel,
+                        pipelines.forces_kernel) else pk.copy()
+
+
 def _run_forces(fn, table, poses, inputs, load_is_approach, right, nan_outside):
     n, ns = poses[0].size, table.nslot
     out = np.full((n, ns, layout.NFORCE), -7.0)
@@ -94,7 +104,7 @@ def _run_forces(fn, table, poses, inputs, load_is_approach, right, nan_outside):
     valid = np.zeros((n, ns), dtype=np.bool_)
     outside = np.zeros(n, dtype=np.bool_)
     cflags = np.zeros((n, ns), dtype=np.bool_)
-    fn(table.kernel_args(), *poses, *inputs, load_is_approach, right, nan_outside, out, res,
+    fn(_pk(fn, table), *poses, *inputs, load_is_approach, right, nan_outside, out, res,
        valid, outside, cflags)
     return out, res, valid, outside, cflags
 
@@ -104,7 +114,7 @@ def _run_geometry(fn, table, poses, right, nan_outside):
     out = np.full((n, table.nslot, layout.NFIELD), -7.0)
     valid = np.zeros((n, table.nslot), dtype=np.bool_)
     outside = np.zeros(n, dtype=np.bool_)
-    fn(table.kernel_args(), *poses, right, nan_outside, out, valid, outside)
+    fn(_pk(fn, table), *poses, right, nan_outside, out, valid, outside)
     return out, valid, outside
 
 
@@ -112,7 +122,7 @@ def _run_creep(fn, table, queries):
     n = queries[0].size
     out = np.full((n, 3), -7.0)
     outside = np.zeros(n, dtype=np.bool_)
-    fn(table.kernel_args(), *queries, out, outside)
+    fn(_pk(fn, table), *queries, out, outside)
     return out, outside
 
 

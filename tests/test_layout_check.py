@@ -20,7 +20,11 @@ from tests.guard import guarded
 
 @pytest.fixture(scope="module")
 def pk(quick_table):
-    return open_table(quick_table).kernel_args()
+    """The packed quick table as a writable array, like the buffer a C host passes
+    (`lookup.cabi` wraps its pointer as one): the kernels' numba specialisation tests/test_cabi.py
+    and tests/test_equivalence.py's per-point loops use too (a read-only ``kernel_args()``
+    here would compile every entry point a second time, minutes on a cold cache)."""
+    return open_table(quick_table).kernel_args().copy()
 
 
 def _entry_points(buf):

@@ -19,7 +19,10 @@ def _args(valid):
     s, t, sigma = np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([-1.0, 1.0])
     F = np.zeros((1, 2, 2, 2, 3))  # a creep part, unused here
     kalker = np.array([-1.0, 1.0]), np.full((2, 3), 3.0)  # unused here
-    return pack(ty, roll, yaw, P, valid, np.array([0.0]), s, t, sigma, F, 3.0, 8e10, *kalker)
+    pk = pack(ty, roll, yaw, P, valid, np.array([0.0]), s, t, sigma, F, 3.0, 8e10, *kalker)
+    # writable, as a C host's buffer: the geometry_point specialisation tests/test_cabi.py and
+    # the per-point loops of tests/test_equivalence.py compile (one compilation, not two)
+    return pk.copy()
 
 
 def _query(args, ty, roll):

@@ -7,6 +7,7 @@ import importlib
 import sys
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 
@@ -25,6 +26,27 @@ def example():
         return importlib.import_module("numba_loop")
     finally:
         sys.path.remove(str(EXAMPLE.parent))
+
+
+def _as_the_loop_calls_it(wheel_forces):
+    """``call(right, *args)``: `wheel_forces` as `simulate` calls it, with the side a constant
+    (numba compiles a separate specialisation for a literal ``False``/``True``; calling it
+    from Python with a run-time bool would compile a third, minutes of work on a cold cache,
+    and not the code the loop runs)."""
+
+    @numba.njit
+    def left(args, y, psi, ydot, psidot, V, r0, mu, load, geo, valid, out, res, cflags, xi,
+             eta, phi, mus):
+        return wheel_forces(args, y, psi, ydot, psidot, V, r0, mu, load, False, geo, valid,
+                            out, res, cflags, xi, eta, phi, mus)
+
+    @numba.njit
+    def right(args, y, psi, ydot, psidot, V, r0, mu, load, geo, valid, out, res, cflags, xi,
+              eta, phi, mus):
+        return wheel_forces(args, y, psi, ydot, psidot, V, r0, mu, load, True, geo, valid,
+                            out, res, cflags, xi, eta, phi, mus)
+
+    return lambda side_right, *args, **work: (right if side_right else left)(*args, **work)
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +70,8 @@ def test_loop_forces_equal_the_python_api(example, path, right):
                 out=np.empty((nslot, NFORCE)), res=np.empty(NRESULTANT),
                 cflags=np.empty(nslot, bool), xi=np.empty(nslot), eta=np.empty(nslot),
                 phi=np.empty(nslot), mus=np.empty(nslot))
-    fy, _ = example.wheel_forces(args, y, psi, ydot, psidot, V, r0, mu, load, right, **work)
+    call = _as_the_loop_calls_it(example.wheel_forces)
+    fy, _ = call(right, args, y, psi, ydot, psidot, V, r0, mu, load, **work)
     side = "right" if right else "left"
     geo = table.geometry(y, 0.0, psi, side=side)
     ok = geo["valid"]
