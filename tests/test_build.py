@@ -199,10 +199,13 @@ def test_resume_with_other_configuration_is_refused(tmp_path):
 
 def test_creep_table_is_reused_across_profile_pairs(tiny_table, tmp_path):
     """A second table in the same folder takes the creep table from the cache (it depends on
-    neither profiles nor material); its content equals a fresh computation."""
-    first = tmp_path / "a.zarr"
-    build(tiny_config(), first, progress=False)
-    assert list((tmp_path / ".creep-cache").glob("*.npz"))
+    neither profiles nor material); its content equals a fresh computation. The first table
+    is `tiny_table` (its build left the cache in its folder; copied here with it, instead of
+    a third build of the same configuration)."""
+    import shutil
+
+    assert list((tiny_table.parent / ".creep-cache").glob("*.npz"))
+    shutil.copytree(tiny_table.parent / ".creep-cache", tmp_path / ".creep-cache")
     other = BuildConfig(wheel=load("MBench_S1002"), rail=load("UIC60"), pose=TINY_POSE,
                         creep=TINY_CREEP, nx=16, ny=16, wheelset_y_step=0.5 * MM)
     summary = build(other, tmp_path / "b.zarr", progress=False)
