@@ -32,12 +32,15 @@ lock:
 	@echo "constraints.txt refreshed: run 'make clean test' before committing it"
 
 # Test files are spread over the cores (pytest-xdist; a file's tests stay in one process, so
-# its module fixtures are built once).
+# its module fixtures are built once; files that compile the same numba kernels share one
+# process, and the longest go first: tests/conftest.py, XDIST_GROUPS and XDIST_FIRST).
+XDIST := -n auto --dist loadgroup --no-loadscope-reorder
+
 test: install
-	$(BIN)/pytest -q -n auto --dist loadfile
+	$(BIN)/pytest -q $(XDIST)
 
 test-all: install
-	$(BIN)/pytest -q -n auto --dist loadfile -m ''
+	$(BIN)/pytest -q $(XDIST) -m ''
 
 demo: install
 	$(BIN)/tablegen build S1002 UIC60 --out tables/S1002_UIC60.zarr --resume
