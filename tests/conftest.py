@@ -20,8 +20,8 @@ XDIST_GROUPS = {
     # side and the policies run-time bools
     "numba-host-buffer": ("test_cabi.py", "test_equivalence.py", "test_layout_check.py",
                           "test_lookup_holes.py"),
-    # the examples' loops: the per-point kernels with the side a literal, Table.geometry/forces
-    "numba-examples": ("test_example_hunting.py", "test_lookup_numba.py", "test_lookup_table.py"),
+    # the examples' loops: the per-point kernels with the side a literal
+    "numba-examples": ("test_example_hunting.py", "test_lookup_numba.py"),
 }
 #: Scheduled first, in this order (``--no-loadscope-reorder``; the longest first, so that the
 #: two workers end together); the other files follow in file order.
