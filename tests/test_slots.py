@@ -137,16 +137,6 @@ def test_continued_fields_are_exact_for_linear_fields_and_the_margin_crosses_at_
     assert np.isnan(values["gap"][~held]).all()
 
 
-def test_a_contact_that_stops_without_a_fold_is_cut_half_way():
-    """Where the margin's extrapolation stays positive (a contact that stops without folding
-    away), the continued margin is minus the neighbours', putting the zero half-way."""
-    present = np.zeros((4, 1, 1, 1), dtype=bool)
-    present[:2] = True
-    values = {"margin": np.where(present, 1e-4, np.nan)}
-    continue_slots(values, present)
-    assert values["margin"][2, 0, 0, 0] == -1e-4
-
-
 def test_fold_distance_puts_the_zero_where_the_folds_cross_the_edges():
     """A planar fold surface x + 0.5 y = 2.3 (index space) cut on every crossing edge: the
     sign is the side; a node with crossings on both axes has the plane's distance (one with

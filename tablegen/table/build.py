@@ -468,7 +468,8 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
                                   lambda t, r, y: pose_contacts(config.wheel, config.rail, t, r,
                                                                 y, config.placement,
                                                                 config.material, mc))
-    continued = continue_slots(slotted, valid, seeds=seeds)
+    fields = {k: v for k, v in slotted.items() if k != "margin"}
+    continued = continue_slots(fields, valid, seeds=seeds)
     # the stored margin: the signed distance to the fold (its zero where the search put it)
     slotted["margin"] = np.where(valid | continued, fold_distance(valid, crossings), np.nan)
     for name, spec in fmt.POSE_FIELDS.items():

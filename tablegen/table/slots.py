@@ -202,8 +202,7 @@ POSITIVE_FIELDS = ("a1", "b1", "k_hertz", "c11", "c22", "c23", "a_over_b", "r", 
 
 
 def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
-                   margin: str = "margin", seeds: dict[str, np.ndarray] | None = None
-                   ) -> np.ndarray:
+                   seeds: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """Continue every slot's fields onto the nodes around it where it holds no contact.
 
     A slot interpolated over a pose cell needs values at all 8 corners, also at those where its
@@ -211,11 +210,8 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
     (every node sharing a cell with a node of the slot) get the fields extrapolated from the
     slot's own nodes: linearly along each axis from the two nearest nodes on one side (averaged
     over the axes and sides that have them; constant from one node where a second is missing),
-    in rounds outwards (face neighbours first, then the nodes diagonal to the slot). The
-    ``margin`` field (positive where the contact exists, zero where it folds away, linear in
-    the pose near a fold) then crosses zero inside the cell where the contact stops; where its
-    extrapolation stays positive (a contact that stops without a fold) it is set to minus the
-    neighbours' margin, which puts the zero half-way.
+    in rounds outwards (face neighbours first, then the nodes diagonal to the slot). Where the
+    contact stops is not decided here: `fold_distance` gives the table's fold margin.
 
     ``values`` name -> (nty, nroll, nyaw, nslot) arrays, NaN where ``present`` is False; changed
     in place. ``seeds`` (`fold_seeds`): values to take instead of the extrapolation where they
@@ -255,8 +251,6 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
                     est = np.where(np.isfinite(seeds[name]), seeds[name], est)
                 if name in POSITIVE_FIELDS:
                     est = np.maximum(est, 0.25 * const / nconst)
-                if name == margin:
-                    est = np.where(est < 0.0, est, -np.abs(const / nconst))
             v[new] = est[new]
         filled |= new
         continued |= new
@@ -279,16 +273,16 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     On every grid edge from a node where a slot holds a contact to one where it does not, the
     contact is followed (nearest candidate within ``tol`` of wheel plus rail position) over the
     ``FOLD_SUBSTEPS`` sub-steps of the edge with ``contacts_at`` (the pose-table fields at poses
-    (ty, roll, yaw), (n, ncand) each). Its margin, linear near the fold, gives the fold's place
-    on the edge (extrapolated from the last two points where the contact exists, within the
-    next sub-step); the continued margin is that line's value at the far node (where the
-    contact is not found at a sub-step, none: `continue_slots` extrapolates from the nodes),
-    and every other field is the line from the node that fits its values at the sub-steps
-    best (least squares: near the fold the fields move like the square root of the distance
-    to it). Returns (seeds,
-    crossings): name -> (nty, nroll, nyaw, nslot) seeds, NaN where there is none (several
-    edges into one node: their mean); per edge (node with the contact, node without, slot,
-    axis, the fold's place as a fraction of the edge from the first node), for
+    (ty, roll, yaw), (n, ncand) each, ``margin`` among them: `tablegen.mechanics.direct.
+    fold_margin`). That margin, linear near the fold, gives the fold's place on the edge
+    (extrapolated from the last two points where the contact exists, within the next
+    sub-step; half a sub-step past the last one where it does not fall); every other field
+    is continued by the line from the node that fits its values at the sub-steps best (least
+    squares: near the fold the fields move like the square root of the distance to it).
+    Returns (seeds, crossings): name -> (nty, nroll, nyaw, nslot) seeds of the fields other
+    than ``margin``, NaN where there is none (several edges into one node: their mean); per
+    edge (node with the contact, node without, slot, axis, the fold's place as a fraction of
+    the edge from the first node), for
     `fold_distance`.
     """
     grid = present.shape[:3]
@@ -306,7 +300,8 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
                 a = list(p)
                 a[axis] += step
                 edges.append((p, tuple(a), int(i[3]), axis))
-    out = {k: np.full(present.shape, np.nan) for k in values}
+    names = [k for k in values if k != margin]
+    out = {k: np.full(present.shape, np.nan) for k in names}
     crossings = []
     if not edges:
         return out, crossings
@@ -314,8 +309,8 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     pose = [np.concatenate([ax[p[d]] + f * (ax[a[d]] - ax[p[d]]) for p, a, _, _ in edges])
             for d, ax in enumerate(axes)]
     res = contacts_at(*pose)
-    total = {k: np.zeros(present.shape) for k in values}
-    count = {k: np.zeros(present.shape) for k in values}
+    total = {k: np.zeros(present.shape) for k in names}
+    count = {k: np.zeros(present.shape) for k in names}
     for e, (p, a, s, axis) in enumerate(edges):
         at = (*p, s)
         yw, yr = values["y_wheel"][at], values["y_rail"][at]
@@ -335,23 +330,20 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             # the line through the last two points, its zero at most one sub-step further
             zero = lam[-1] + marg[-1] * (lam[-1] - lam[-2]) / (marg[-2] - marg[-1])
             zero = min(zero, lam[-1] + 1.0 / FOLD_SUBSTEPS, 1.0 - 1e-3)
-            total[margin][node] += marg[-1] * (1.0 - (1.0 - lam[-1]) / (zero - lam[-1]))
-            count[margin][node] += 1
         else:  # gone (or not folding) within the next sub-step: half-way to it
             zero = min(lam[-1] + 0.5 / FOLD_SUBSTEPS, 1.0 - 1e-3)
         crossings.append((p, a, s, axis, zero))
         if found:
             x = np.array(lam[1:])
             rows, cols = (np.array(v) for v in zip(*found, strict=True))
-            for name in values:
-                if name != margin:
-                    v0 = values[name][at]
-                    with np.errstate(invalid="ignore"):  # inf radii: NaN, not a seed
-                        slope = np.sum(x * (res[name][rows, cols] - v0)) / np.sum(x * x)
-                    total[name][node] += v0 + slope
-                    count[name][node] += 1
+            for name in names:
+                v0 = values[name][at]
+                with np.errstate(invalid="ignore"):  # inf radii: NaN, not a seed
+                    slope = np.sum(x * (res[name][rows, cols] - v0)) / np.sum(x * x)
+                total[name][node] += v0 + slope
+                count[name][node] += 1
     with np.errstate(invalid="ignore"):
-        for name in values:
+        for name in names:
             out[name] = np.where(count[name] > 0, total[name] / count[name], np.nan)
     return out, crossings
 
