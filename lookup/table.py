@@ -291,25 +291,36 @@ class Table:
 
     # -- summary -------------------------------------------------------------------------------
     def info(self) -> str:
-        """Human-readable summary: profiles, placement, material, grids and ranges (SI)."""
+        """Human-readable summary in the CLI's units (mm, mrad, GPa, 1:n): profiles,
+        placement, material, FASTSIM, grids and ranges (the table itself is in SI)."""
         a = self.attrs
+        pl, mat = dict(a["placement"]), dict(a["material"])
 
-        def rng(name: str, ax: np.ndarray, unit: str) -> str:
-            return f"  {name:<7} {ax.size:>4} nodes  [{ax[0]:+.6g}, {ax[-1]:+.6g}] {unit}"
+        def rng(name: str, ax: np.ndarray, unit: str, scale: float = 1.0) -> str:
+            v = ax * scale
+            step = f", step {v[1] - v[0]:.6g}" if ax.size > 1 and np.allclose(
+                np.diff(v), v[1] - v[0], rtol=1e-9, atol=0) else ""
+            return f"  {name:<7} {ax.size:>4} nodes  [{v[0]:+.6g}, {v[-1]:+.6g}]{step} {unit}"
 
+        incl = float(pl.get("inclination", 0.0))
         nvalid = int(np.count_nonzero(self.pose_valid))
+        ncont = int(np.count_nonzero(self.pose_codes == fmt.VALID_CONTINUED))
         lines = [
             f"{self.path} ({self.storage}, {a['format']} v{a['format_version']}, "
             f"tablegen {a['tablegen_version']}, created {a['created']})",
             f"wheel {a['wheel']} (sha256 {str(a['wheel_sha256'])[:12]}...), "
             f"rail {a['rail']} (sha256 {str(a['rail_sha256'])[:12]}...)",
-            "placement " + ", ".join(f"{k}={v}" for k, v in dict(a["placement"]).items()),
-            "material " + ", ".join(f"{k}={v}" for k, v in dict(a["material"]).items()),
+            f"placement gauge {1e3 * pl['gauge']:g} mm (at {1e3 * pl['gauge_depth']:g} mm "
+            f"below the running surface), flange back {1e3 * pl['flange_back']:g} mm, "
+            f"rail inclination {f'1:{1.0 / incl:.4g}' if incl > 0 else '0'}, "
+            f"r0 {1e3 * pl['r0']:g} mm",
+            f"material E {1e-9 * mat['E']:g} GPa, nu {mat['nu']:g}, G {1e-9 * mat['G']:.6g} GPa",
             "fastsim " + ", ".join(f"{k}={v}" for k, v in dict(a["fastsim"]).items()),
-            f"pose grid: {self.nslot} slots, {nvalid} valid (pose, slot) entries",
-            rng("ty", self.ty, "m"),
-            rng("roll", self.roll, "rad"),
-            rng("yaw", self.yaw, "rad"),
+            f"pose grid: {self.nslot} slots, {nvalid} contacts, {ncont} continued (pose, slot) "
+            "entries",
+            rng("ty", self.ty, "mm", 1e3),
+            rng("roll", self.roll, "mrad", 1e3),
+            rng("yaw", self.yaw, "mrad", 1e3),
             f"creep grid (creep_scale c = {self.creep_scale:g}):",
             rng("a/b", np.exp(self.log_ab), "-"),
             rng("s", self.s, "-"),
