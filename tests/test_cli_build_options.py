@@ -57,3 +57,13 @@ def test_an_h5_out_builds_hdf5_with_the_options_given(tmp_path):
     assert a["material"]["E"] == 200e9 and a["material"]["nu"] == 0.3
     assert a["material"]["G"] == pytest.approx(200e9 / 2.6)
     assert (a["fastsim"]["nx"], a["fastsim"]["ny"], a["max_contacts"]) == (8, 4, 3)
+
+
+def test_quick_says_its_grids():
+    """--quick's help states the quick grids, in the CLI's units, from the grids themselves."""
+    from tablegen.table.grid import QUICK_CREEP, QUICK_POSE
+
+    out = " ".join(CliRunner().invoke(main, ["build", "--help"]).output.split())
+    ty = QUICK_POSE.ty
+    assert f"ty {ty.start * 1e3:g}:{ty.stop * 1e3:g}:{ty.step * 1e3:g} mm" in out
+    assert f"creep {QUICK_CREEP.n_ab} a/b x {QUICK_CREEP.n_s} x" in out

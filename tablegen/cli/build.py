@@ -56,6 +56,17 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
                      inclination=parse_inclination(inclination), r0=r0 * MM)
 
 
+def _quick_help() -> str:
+    """--quick's help, from the quick grids themselves."""
+    def ax(a, scale: float, unit: str) -> str:
+        return f"{a.start / scale:g}:{a.stop / scale:g}:{a.step / scale:g} {unit}"
+
+    p, c = QUICK_POSE, QUICK_CREEP
+    return (f"coarse grids for smoke tests (seconds): ty {ax(p.ty, MM, 'mm')}, roll "
+            f"{ax(p.roll, MRAD, 'mrad')}, yaw {ax(p.yaw, MRAD, 'mrad')}; creep {c.n_ab} a/b x "
+            f"{c.n_s} x {c.n_t} x {c.n_sigma} (not the accuracy of the default table)")
+
+
 @click.command("build")
 @click.argument("wheel")
 @click.argument("rail")
@@ -88,7 +99,7 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
 @click.option("--resume", is_flag=True,
               help="finish an interrupted build of the same configuration")
 @click.option("--force", is_flag=True, help="replace an existing table")
-@click.option("--quick", is_flag=True, help="coarse grids for smoke tests (seconds)")
+@click.option("--quick", is_flag=True, help=_quick_help())
 @click.option("--no-progress", is_flag=True, help="no progress bar")
 def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge, flange_back, r0,
                   young, poisson, fastsim_nx, fastsim_ny, max_contacts, workers, scheduler,
