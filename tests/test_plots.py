@@ -126,3 +126,19 @@ def test_jump_sweep_equals_the_direct_path_at_nodes_and_a_contact_appears_from_z
     p = tmp_path / "jumps.png"
     plot_jump_sweep(sweep, p)
     assert _is_png(p)
+
+
+def test_plot_refuses_the_check_of_another_table(quick_table, check_json, tmp_path):
+    """plot --check compares the check's build identity with the table's: a check of another
+    build (here: its identity altered) is refused, naming the table, and no figure is written."""
+    import json
+
+    doc = json.loads(check_json.read_text())
+    assert doc["build_identity"] == open_table(quick_table).attrs["build_identity"]
+    doc["build_identity"] = "0" * 64
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(doc))
+    res = CliRunner().invoke(main, ["plot", str(quick_table), "--out", str(tmp_path / "figs"),
+                                    "--check", str(other)])
+    assert res.exit_code == 1 and "is not a check of" in res.output
+    assert not (tmp_path / "figs").exists() or not any((tmp_path / "figs").iterdir())

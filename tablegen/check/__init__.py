@@ -148,6 +148,7 @@ def check_table(table: Table | str | os.PathLike, samples: int = 4000, seed: int
                                                    section="near_jumps")
     return {
         "table": str(table.path),
+        "build_identity": str(table.attrs.get("build_identity", "")),
         "seconds": time.perf_counter() - t0,
         "seed": int(seed),
         "at_nodes": bool(at_nodes),

@@ -139,7 +139,8 @@ def _quick_table(tmp: Path, wanted: Path | None) -> Path:
 @click.option("--out", "out_dir", type=SafePath(path_type=Path), required=True,
               help="folder for the PNG figures")
 @click.option("--check", "check_json", type=SafePath(exists=True, path_type=Path),
-              default=None, help="a `tablegen check --json` result: also plot its error maps")
+              default=None, help="a `tablegen check --json` result of TABLE (its build identity "
+              "is compared): also plot its error maps")
 def plot_command(table, out_dir, check_json):
     """PNG figures of TABLE: contact angle with jumps, Δr and conicity, contact points on the
     profiles, creep saturation curves (and error maps with --check)."""
@@ -147,9 +148,19 @@ def plot_command(table, out_dir, check_json):
     from tablegen.plots import plot_check_errors, plot_table
 
     t = _open(table)
-    paths = plot_table(t, out_dir)
+    result = None
     if check_json is not None:
-        paths += plot_check_errors(json.loads(Path(check_json).read_text()), out_dir)
+        result = json.loads(Path(check_json).read_text())
+        ident = str(t.attrs.get("build_identity", ""))
+        if not isinstance(result, dict) or result.get("build_identity") != ident:
+            raise click.ClickException(
+                f"{check_json} is not a check of {table} (build_identity "
+                f"{str(result.get('build_identity') if isinstance(result, dict) else None)[:16]}"
+                f"... against the table's {ident[:16]}...): run `tablegen check {table} "
+                "--json ...` first")
+    paths = plot_table(t, out_dir)
+    if result is not None:
+        paths += plot_check_errors(result, out_dir)
     for p in paths:
         click.echo(f"wrote {p}")
 
