@@ -127,7 +127,7 @@ def plot_wheelset_table(wheelset: dict[str, np.ndarray], path: str | os.PathLike
     y = 1e3 * wheelset["y"]
     ax.plot(y, 1e3 * wheelset["delta_r"], color="C0", lw=1.4, label="Δr")
     amp, con = 1e3 * wheelset["amplitude"], wheelset["conicity"]
-    if amp[0] <= 3.0 <= amp[-1]:
+    if amp.size and amp[0] <= 3.0 <= amp[-1]:
         lam = float(np.interp(3.0, amp, con))
         reach = 3.0 if half_play is None else 1e3 * half_play
         yy = np.array([-reach, reach])
@@ -147,6 +147,9 @@ def plot_wheelset_table(wheelset: dict[str, np.ndarray], path: str | os.PathLike
     bx.axvline(3.0, color="0.4", ls=":", lw=1.0)
     bx.annotate("ŷ = 3 mm (EN 15302 reference)", (3.0, 0.97), xycoords=("data", "axes fraction"),
                 xytext=(4, 0), textcoords="offset points", fontsize=8, va="top")
+    if not amp.size:  # a table whose ty range is narrower than the smallest amplitude
+        bx.text(0.5, 0.5, "no amplitude within the table's ty range", ha="center",
+                transform=bx.transAxes, fontsize=9)
     bx.set_xlabel("amplitude of the wheelset motion ŷ (mm)")
     bx.set_ylabel("equivalent conicity tan γe (-)")
     bx.set_ylim(bottom=0.0)

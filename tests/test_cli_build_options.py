@@ -67,3 +67,20 @@ def test_quick_says_its_grids():
     ty = QUICK_POSE.ty
     assert f"ty {ty.start * 1e3:g}:{ty.stop * 1e3:g}:{ty.step * 1e3:g} mm" in out
     assert f"creep {QUICK_CREEP.n_ab} a/b x {QUICK_CREEP.n_s} x" in out
+
+
+@pytest.mark.parametrize("suffix", ["zarr", "h5"])
+def test_a_ty_range_narrower_than_the_smallest_amplitude_builds_and_plots(tmp_path, suffix):
+    """ty ±0.4 mm: no conicity amplitude fits (the smallest is 0.5 mm), so the wheelset group
+    holds empty amplitude/conicity arrays (it used to stop the build with a traceback), in
+    both containers; the table opens and its figures are drawn."""
+    out = tmp_path / f"narrow.{suffix}"
+    res = CliRunner().invoke(main, ["build", "S1002", "UIC60", "--quick", "--ty", "-0.4:0.4:0.2",
+                                    "--roll", "0", "--yaw", "0", "--out", str(out),
+                                    "--workers", "1", "--no-progress"])
+    assert res.exit_code == 0, res.output
+    ws = open_table(out).wheelset()
+    assert ws["amplitude"].size == 0 and ws["conicity"].size == 0 and ws["y"].size > 0
+    res = CliRunner().invoke(main, ["plot", str(out), "--out", str(tmp_path / "figs")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "figs" / "delta_r_conicity.png").stat().st_size > 0

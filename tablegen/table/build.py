@@ -424,7 +424,8 @@ def _put(w: TableWriter, path: str, spec: fmt.ArraySpec, values: np.ndarray,
          chunks: tuple[int, ...] | None = None) -> None:
     """Create array ``path`` with the format's dims/units/long name and store ``values``."""
     values = np.asarray(values, dtype=spec.dtype)
-    w.require_array(path, values.shape, spec.dtype, chunks or values.shape, spec.dims, spec.units,
+    chunks = tuple(max(1, c) for c in (chunks or values.shape))  # an empty array: chunks of 1
+    w.require_array(path, values.shape, spec.dtype, chunks, spec.dims, spec.units,
                     spec.long_name, fill_value=0 if values.dtype.kind in "iu" else np.nan,
                     flag_meanings=spec.flag_meanings)
     w.write(path, (slice(None),) * values.ndim, values)

@@ -169,7 +169,10 @@ class _H5Backend:
             name,
             shape=shape,
             dtype=h5py.string_dtype("utf-8") if text else dtype,
-            chunks=tuple(min(c, s) for c, s in zip(chunks, shape, strict=True)) or None,
+            chunks=tuple(max(1, min(c, s)) for c, s in zip(chunks, shape, strict=True)) or None,
+            # an empty array (no conicity amplitude in a narrow table) is chunked only if it
+            # may grow: HDF5 refuses chunks longer than a fixed extent
+            maxshape=tuple(None for _ in shape) if 0 in shape else None,
             compression="gzip",
             compression_opts=4,
             shuffle=not text,
