@@ -84,3 +84,19 @@ def test_a_ty_range_narrower_than_the_smallest_amplitude_builds_and_plots(tmp_pa
     res = CliRunner().invoke(main, ["plot", str(out), "--out", str(tmp_path / "figs")])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "figs" / "delta_r_conicity.png").stat().st_size > 0
+
+
+def test_an_unreachable_scheduler_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
+    """--scheduler at an address where no dask scheduler answers: one error line naming the
+    address, exit 1, and neither the table nor its work folder exists."""
+    pytest.importorskip("dask.distributed")
+    from tablegen.table import build as build_module
+
+    monkeypatch.setattr(build_module, "SCHEDULER_TIMEOUT", 1.0)
+    out = tmp_path / "t.zarr"
+    res = CliRunner().invoke(main, ["build", "S1002", "UIC60", "--quick", "--out", str(out),
+                                    "--scheduler", "tcp://127.0.0.1:9", "--no-progress"])
+    assert res.exit_code == 1
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and "cannot reach the dask scheduler at tcp://127.0.0.1:9" in lines[0]
+    assert not out.exists() and not (tmp_path / "t.zarr.work").exists()

@@ -257,11 +257,34 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str | None = No
     work = work_dir(out)
     ident = config.identity()
     check_output(out, resume, force, config.describe())
-    _check_resources(config, out)  # creates out's folder
-    with OutputLock(out):  # the whole life of the build: no other build mixes its results in
-        check_output(out, resume, force, config.describe())  # as it is now, under the lock
-        return _build_locked(config, out, work, ident, fmt_name, workers, scheduler, resume,
-                             force, progress, t0)
+    client = _connect(scheduler) if isinstance(scheduler, str) else None  # before any write
+    try:
+        _check_resources(config, out)  # creates out's folder
+        with OutputLock(out):  # the whole life of the build: no other build mixes its results
+            check_output(out, resume, force, config.describe())  # as it is now, under the lock
+            return _build_locked(config, out, work, ident, fmt_name, workers,
+                                 client or scheduler, resume, force, progress, t0)
+    finally:
+        if client is not None:
+            client.close()
+
+
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds a build waits for its dask scheduler to answer before it gives up."""
+
+
+def _connect(address: str):
+    """A dask.distributed Client of the scheduler at ``address``; BuildError (one line, nothing
+    written) where it does not answer within `SCHEDULER_TIMEOUT`."""
+    require("dask.distributed", "dask", "a build on a dask cluster (--scheduler)")
+    from dask.distributed import Client
+
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise BuildError(f"cannot reach the dask scheduler at {address} within "
+                         f"{SCHEDULER_TIMEOUT:g} s ({type(exc).__name__}: {exc}): is it running "
+                         "(`dask scheduler`)? Nothing was written") from None
 
 
 def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_name: str,
