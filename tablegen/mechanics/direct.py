@@ -85,7 +85,9 @@ def pose_contacts(wheel: Profile, rail: Profile, ty: np.ndarray, roll: np.ndarra
     ``ty`` (m), ``roll``, ``yaw`` (rad): 1-D arrays of one length. Returns the pose-table fields
     (``lookup.format.POSE_FIELDS`` names) with shape (npose, max_contacts), candidates in wheel
     order, NaN-padded; contacts without a Hertzian centre are dropped (NaN) from every field;
-    and ``dz`` (npose,), m.
+    and ``dz`` (npose,), m. ``margin`` is `fold_margin` of the search's depth (m^(2/3)); the
+    table builder follows it to each fold and stores the signed distance to the fold instead
+    (`tablegen.table.slots.fold_distance`).
     """
     res = search_batch(wheel, rail, ty, roll, yaw, placement, max_contacts=max_contacts)
     out = {_SEARCH_TO_TABLE.get(k, k): np.asarray(res[k], dtype=float)

@@ -169,7 +169,7 @@ def wheelset_task(wheel: Profile, rail: Profile, placement: Placement, y: np.nda
 class _Runner:
     """Runs (key, fn, args) tasks serially, in a process pool, or on dask; yields (key, result)."""
 
-    def __init__(self, workers: int, scheduler: str | object | None):
+    def __init__(self, workers: int, scheduler: object | None):
         self.workers = workers
         self.scheduler = scheduler
 
@@ -178,16 +178,13 @@ class _Runner:
             return
         if self.scheduler is not None:
             require("dask.distributed", "dask", "a build on a dask cluster (--scheduler)")
-            from dask.distributed import Client, as_completed
+            from dask.distributed import as_completed
 
-            own = not isinstance(self.scheduler, Client)
-            client = Client(self.scheduler) if own else self.scheduler
+            client = self.scheduler  # a Client: `build` connects to an address itself
             futures = {client.submit(fn, *args, key=f"tablegen-{key}-{id(self)}", pure=False): key
                        for key, fn, args in tasks}
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
-            if own:
-                client.close()
         elif self.workers > 1:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -487,7 +484,6 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
         _put(w, fmt.pose_path(name), fmt.POSE_COORDS[name], values)
     slotted = {name: scatter_to_slots(raw[name], slots, nslots) for name in fmt.POSE_FIELDS}
     valid = np.isfinite(slotted["y_wheel"])
-    slotted["margin"][valid] = np.maximum(slotted["margin"][valid], 0.0)
     seeds, crossings = fold_seeds(slotted, valid, (axes["ty"], axes["roll"], axes["yaw"]),
                                   lambda t, r, y: pose_contacts(config.wheel, config.rail, t, r,
                                                                 y, config.placement,
