@@ -32,11 +32,13 @@ into row ``s`` of ``dst`` from column ``col``, four fields per instruction (`ble
 <4 x double> loads, products and the same summation tree as the scalar code, so the same bits;
 numba's own vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
 
-``blend_pairs(src, q, w, t, d)``: the creep table's 8 corner groups interpolated along sigma
-(nodes ``d`` floats apart) and combined, its 3 outputs in one <4 x double> (creep lookup in
-cache 35 -> 28 ns per query), from float32 nodes (`float32_words`: the packed block holds the
-creep forces in float32, which halves the lines a random query reads; creep lookup 54 -> 40-46
-ns per random query).
+``blend_creep(src, p, d0, d1, d2, w, a, b)``: the creep interpolant's 16 rows of 12 int16
+(`lookup.interp.creep_interp`: 4 sigma nodes x 3 outputs), each widened to <12 x float> and
+accumulated with a fused multiply-add (numba compiles without contraction), then combined along
+sigma; from int16 nodes (`int16_words`: the packed block holds the creep forces in int16 fixed
+point, a quarter of the bytes of float64). Measured (200 000 random queries, 32 MiB L3): the
+creep lookup 97 -> 84 ns with the fused products; the scalar sum of the same 192 products
+took 190 ns.
 
 ``lowest_bit(x)``: ``llvm.cttz``, the index of the lowest set bit: the kernels' slot loops walk
 the set bits of a slot mask (forces 10 % faster on random poses than a test per slot, which
@@ -50,8 +52,8 @@ from llvmlite import ir
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-__all__ = ["bits_to_float", "blend_pairs", "blend_rows", "borrow", "float32_words",
-           "float_to_bits", "load", "lowest_bit", "prefetch", "prefetch_l1", "prefetch_write"]
+__all__ = ["bits_to_float", "blend_creep", "blend_rows", "borrow", "float_to_bits",
+           "int16_words", "load", "lowest_bit", "prefetch", "prefetch_l1", "prefetch_write"]
 
 _I8P = ir.IntType(8).as_pointer()
 _I32 = ir.IntType(32)
@@ -175,20 +177,20 @@ def _borrow(a):
     return impl
 
 
-def float32_words(a):
-    """The bytes of a C-contiguous float64 array as float32 (two per word), without reference
+def int16_words(a):
+    """The bytes of a C-contiguous float64 array as int16 (four per word), without reference
     counting (as `borrow`)."""
-    return a.view(np.float32)
+    return a.view(np.int16)
 
 
-@overload(float32_words, inline="always")
-def _float32_words(a):
+@overload(int16_words, inline="always")
+def _int16_words(a):
     if not (isinstance(a, numba.types.Array) and a.layout == "C"
             and a.dtype == numba.types.float64):
         return None
 
     def impl(a):
-        return numba.carray(_address_as_pointer(a.ctypes.data), (2 * a.size,), dtype=np.float32)
+        return numba.carray(_address_as_pointer(a.ctypes.data), (4 * a.size,), dtype=np.int16)
 
     return impl
 
@@ -283,47 +285,72 @@ def _blend_rows(src, q, w, scale, dst, s, col, nf):
 
 
 @intrinsic
-def blend_pairs(typingctx, src, q, w, t, d):
-    """``sum_c w[c] ((1 - t) src.flat[q[c] + i] + t src.flat[q[c] + d + i])`` for i = 0, 1, 2,
-    as a 3-tuple of float64: the creep table's 8 corner groups (two neighbouring sigma nodes of
-    3 outputs each, ``d`` floats apart, float32 in ``src``) interpolated along sigma and
-    combined, in float64
-    <4 x double> lanes (the fourth lane reads one value past each group, so ``src`` needs one
-    readable value after its last group). Summed as the tree ((0 + 1) + (2 + 3)) + ((4 + 5) +
-    (6 + 7)).
+def blend_creep(typingctx, src, p, d0, d1, d2, w, a, b):
+    """The creep interpolant's sum over its 16 rows (`lookup.interp.creep_interp`), as a
+    3-tuple of float64: row (c, r) of 12 int16 at ``src.flat[p + (c & 1) d0 + (c >> 1) d1 +
+    r d2]`` (4 sigma nodes x 3 outputs) weighted by ``w[c] a[r]``, then the 4 sigma nodes of
+    each output weighted by ``b`` and summed. Explicit <12 x double> lanes and fused
+    multiply-adds (numba's own vectoriser leaves the 192 scalar products of the same sum
+    scalar, and numba compiles without contraction); the rows are summed in order c = 0..3,
+    r = 0..3. In float64: float32 sums (15 % faster) round the weights to 2**-24, which makes
+    the forces a step function of the creepages at 1e-7 of mu N, too coarse for the finite
+    differences of an implicit integrator (the hunting example's 1e-9 load equilibrium failed).
     """
     f64 = numba.types.float64
-    if not (isinstance(src, numba.types.Array) and src.dtype == numba.types.float32
+    if not (isinstance(src, numba.types.Array) and src.dtype == numba.types.int16
             and src.layout == "C"
-            and isinstance(q, numba.types.UniTuple) and q.count == 8
-            and isinstance(w, numba.types.UniTuple) and w.count == 8):
+            and all(isinstance(x, numba.types.UniTuple) and x.count == 4 for x in (w, a, b))):
         return None
     ret = numba.types.UniTuple(f64, 3)
-    sig = ret(src, q, w, t, d)
+    sig = ret(src, p, d0, d1, d2, w, a, b)
 
     def codegen(context, builder, signature, args):
-        src_t, q_t, w_t, t_t, d_t = signature.args
-        a_src = context.make_array(src_t)(context, builder, args[0])
-        vec32 = ir.VectorType(ir.FloatType(), _LANES)
+        a_src = context.make_array(signature.args[0])(context, builder, args[0])
+        f64t = ir.DoubleType()
+        row_i16 = ir.VectorType(ir.IntType(16), 12)
+        row = ir.VectorType(f64t, 12)
+        intp = numba.types.intp
+        p0, s0, s1, s2 = (context.cast(builder, args[i], signature.args[i], intp)
+                          for i in range(1, 5))
 
-        def vload(index):
-            ptr = builder.gep(a_src.data, [index], inbounds=True)
-            return builder.fpext(builder.load(builder.bitcast(ptr, vec32.as_pointer()), align=4),
-                                 _VEC)
+        def item(k, c):
+            return context.cast(builder, builder.extract_value(args[k], c),
+                                signature.args[k].dtype, f64)
 
-        tt = context.cast(builder, args[3], t_t, f64)
-        hi = _splat(builder, tt)
-        lo = _splat(builder, builder.fsub(ir.Constant(ir.DoubleType(), 1.0), tt))
-        step = context.cast(builder, args[4], d_t, numba.types.intp)
-        terms = []
-        for c in range(8):
-            qc = context.cast(builder, builder.extract_value(args[1], c), q_t.dtype,
-                              numba.types.intp)
-            g = builder.fadd(builder.fmul(lo, vload(qc)),
-                             builder.fmul(hi, vload(builder.add(qc, step))))
-            wc = context.cast(builder, builder.extract_value(args[2], c), w_t.dtype, f64)
-            terms.append(builder.fmul(_splat(builder, wc), g))
-        total = _tree8(builder, terms)
+        def splat(x, vt):
+            v = builder.insert_element(ir.Constant(vt, ir.Undefined), x, _I32(0))
+            return builder.shuffle_vector(v, ir.Constant(vt, ir.Undefined),
+                                          ir.Constant(ir.VectorType(_I32, vt.count),
+                                                      [0] * vt.count))
+
+        def fma(x, y, z):  # x y + z, fused (numba compiles without contraction)
+            vt = x.type
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vt, [vt] * 3),
+                                                f"llvm.fma.v{vt.count}f64")
+            return builder.call(fn, [x, y, z])
+
+        acc = None
+        for c in range(4):
+            o = p0
+            if c & 1:
+                o = builder.add(o, s0)
+            if c & 2:
+                o = builder.add(o, s1)
+            for r in range(4):
+                ptr = builder.gep(a_src.data, [o], inbounds=True)
+                v = builder.sitofp(builder.load(builder.bitcast(ptr, row_i16.as_pointer()),
+                                                align=2), row)
+                wr = splat(builder.fmul(item(5, c), item(6, r)), row)
+                acc = builder.fmul(wr, v) if acc is None else fma(wr, v, acc)
+                o = builder.add(o, s2)
+        v3 = ir.VectorType(f64t, 4)
+        total = None
+        for j in range(4):
+            part = builder.shuffle_vector(acc, ir.Constant(row, ir.Undefined),
+                                          ir.Constant(ir.VectorType(_I32, 4),
+                                                      [3 * j, 3 * j + 1, 3 * j + 2, 11]))
+            bj = splat(item(7, j), v3)
+            total = builder.fmul(bj, part) if total is None else fma(bj, part, total)
         lanes = [builder.extract_element(total, _I32(i)) for i in range(3)]
         return context.make_tuple(builder, ret, lanes)
 

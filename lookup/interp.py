@@ -9,12 +9,16 @@
   no slot is valid, the slot of largest margin). Values of two slots are never mixed, so two
   physical contacts are never blended. At nodes: exact. The 8-corner blends run on explicit
   vectors (`lookup._intrinsics.blend_rows`).
-* creep table (`creep_cell`, `creep_interp`): quadrilinear in (ln(a/b), s, t, sigma) with
-  outputs innermost, after folding the query into the stored domain ux, uy >= 0 with the odd
+* creep table (`creep_cell`, `creep_interp`): Catmull-Rom (cubic) along s and sigma, linear
+  along ln(a/b) and t, after folding the query into the stored domain ux, uy >= 0 with the odd
   symmetry u -> -u (F -> -F) and the mirror (ux, uy, uphi) -> (ux, -uy, -uphi)
-  (fx, fy, mz) -> (fx, -fy, -mz) (`lookup.similarity.creep_coordinates`); the 8 corner groups
-  in `lookup._intrinsics.blend_pairs`. `creep_record` and `creep_forces`: the same for a
-  Hertzian contact (Kalker's c_ij at its a/b, reduced creepages, mu N scaling).
+  (fx, fy, mz) -> (fx, -fy, -mz) (`lookup.similarity.creep_coordinates`). Exact at the nodes
+  (to the int16 rounding of the block, `lookup.layout.creep_quantised`); reproduces functions
+  quadratic in s, quadratic in sigma on each side of sigma = 0 (the stencil never crosses it:
+  the forces have a kink there) and bilinear in (ln(a/b), t); continuous everywhere (C1 along
+  s and sigma inside each half). Measured on FASTSIM's forces: |dF|/(mu N) p99 0.82 -> 0.42 %
+  against quadrilinear on the same nodes (docs/FORMAT.md). `creep_record` and `creep_forces`:
+  the same for a Hertzian contact (Kalker's c_ij at its a/b, reduced creepages, mu N scaling).
 * Kalker's coefficients (`kalker_coefficients`): linear in ln(a/b) on the kalker/ nodes.
 * out of range: coordinates are clamped to the axis and the query flagged; with
   ``nan_outside`` the pose outputs of a flagged query are NaN (and its slots invalid).
@@ -28,15 +32,18 @@ import math
 
 import numba
 
-from lookup._intrinsics import blend_pairs, blend_rows, float32_words, load, lowest_bit
+from lookup._intrinsics import blend_creep, blend_rows, int16_words, load, lowest_bit
 from lookup.layout import (
     CELL_WORDS,
     CREEP_NOUT,
-    CREEP_PAIR,
+    CREEP_S_GHOSTS,
+    CREEP_SIGMA_GHOSTS,
     H_A,
     H_B,
     H_CELLS,
     H_F,
+    H_FMAX,
+    H_FQ,
     H_G,
     H_INVH_AB,
     H_INVH_ROLL,
@@ -77,7 +84,7 @@ from lookup.layout import (
 from lookup.similarity import creep_coordinates, hertz_weighted_creepages, weighted_coordinates
 
 #: The creep table's header words a query needs (`creep_header`), a plain tuple: node counts
-#: and offsets of ln(a/b), s, t, sigma, float32 index of F in `float32_words` (pk), scale c,
+#: and offsets of ln(a/b), s, t, sigma, int16 index of F in `int16_words` (pk), scale c,
 #: 1/steps (0: bisect). Its items by name (a namedtuple made creep_kernel twice as slow):
 CREEP_HEADER = ("nab", "ns", "nt", "nsig", "o_ab", "o_s", "o_t", "o_sig", "o_f", "scale",
                 "h_ab", "h_s", "h_t", "h_sig")
@@ -144,12 +151,14 @@ def _locate_inner(pk, off, n, inv_h, x):
     """`locate` on a creep axis s, t or sigma (n >= 2 nodes) of a coordinate that cannot leave
     it: the format makes these axes span the coordinates' whole ranges [0, 1], [0, 1], [-1, 1]
     (to 1e-12, so t may leave [0, 1] by as much), hence no clamp and no flag (3 % off the
-    creep lookup). Returns (i, t); NaN gives cell 0 and t = NaN."""
+    creep lookup). Returns (i, t); NaN gives cell 0 and t = NaN. On a uniform axis t is the
+    scaled coordinate's fraction, u - i (no division: it is within 1e-15 of 0 or 1 at a node,
+    which the int16 nodes cannot tell)."""
     if inv_h > 0.0:
         u = (x - load(pk, off)) * inv_h
         i = _cell_index(u, n)
-    else:
-        i = _bisect(pk, off, n, x)
+        return i, u - i
+    i = _bisect(pk, off, n, x)
     a = load(pk, off + i)
     return i, (x - a) / (load(pk, off + i + 1) - a)
 
@@ -159,7 +168,7 @@ def creep_header(pk):
     """The creep table's header words a query needs, `CREEP_HEADER`, as plain scalars (read
     once per batch)."""
     return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
-            int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 2 * int(pk[H_F]),
+            int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 4 * int(pk[H_F]),
             pk[H_SCALE], pk[H_INVH_AB], pk[H_INVH_S], pk[H_INVH_T], pk[H_INVH_SIGMA])
 
 
@@ -178,14 +187,19 @@ def _creep_ratio(pk, hd, lab, a_over_b):
 
 @numba.njit(cache=True, inline="always")
 def _creep_locate(pk, hd, lab, s, t, sigma):
-    """Creep cell of table coordinates: (p, t0, t1, t2, t3) with ``p`` the flat index of the
-    cell's first corner in `float32_words` (pk)."""
+    """Creep cell of table coordinates: (p, t0, t1, t2, t3) with ``p`` the index in
+    `int16_words` (pk) of the first of the 16 rows the query reads: node i0 of ln(a/b), i2 of
+    t, the stencil's first node i1 - 1 of s and i3 - 1 of the sigma half holding the cell (the
+    extended block, `lookup.layout.creep_extended`: in it s node i is i + 1, sigma node i of
+    the lower half i + 1, of the upper half i + 4)."""
     nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
     i0, t0, _ = locate(pk, oab, nab, h0, lab)
     i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
     i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
     i3, t3 = _locate_inner(pk, o_sig, nsig, h3, sigma)
-    return o_f + (((i0 * ns + i1) * (nt - 1) + i2) * nsig + i3) * CREEP_PAIR, t0, t1, t2, t3
+    i3 += 3 if 2 * i3 >= nsig - 1 else 0  # the upper half, 3 ghosts further on
+    row = ((i0 * nt + i2) * (ns + CREEP_S_GHOSTS) + i1) * (nsig + CREEP_SIGMA_GHOSTS) + i3
+    return o_f + row * CREEP_NOUT, t0, t1, t2, t3
 
 
 @numba.njit(cache=True, inline="always")
@@ -194,7 +208,7 @@ def creep_cell(pk, hd, a_over_b, ux, uy, uphi):
 
     ``hd`` is `creep_header`. Folds the query into the stored box
     (`lookup.similarity.creep_coordinates`) and locates it on the four axes; ``p`` is the flat
-    index of the cell's first corner in `float32_words` (pk). ``outside`` is True when ln(a/b)
+    index of the cell's first row in `int16_words` (pk). ``outside`` is True when ln(a/b)
     left the table (clamped: the whole query is then the edge's, spin weighting included) or
     a/b is NaN.
     """
@@ -219,35 +233,49 @@ def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
 
 @numba.njit(cache=True, inline="always")
 def creep_strides(pk):
-    """Flat strides of the t-paired creep array along ln(a/b) (0 for a one-node ln(a/b)) and
-    s, and the offset of a corner's t + 1 values (CREEP_NOUT)."""
-    d1 = CREEP_PAIR * int(pk[H_NSIGMA]) * (int(pk[H_NT]) - 1)
-    d0 = d1 * int(pk[H_NS]) if pk[H_NAB] > 1.0 else 0
-    return d0, d1, CREEP_NOUT
+    """Strides (int16 values) of the extended creep block along ln(a/b) (0 for a one-node
+    ln(a/b)), t and s."""
+    d2 = CREEP_NOUT * (int(pk[H_NSIGMA]) + CREEP_SIGMA_GHOSTS)
+    d1 = d2 * (int(pk[H_NS]) + CREEP_S_GHOSTS)
+    d0 = d1 * int(pk[H_NT]) if pk[H_NAB] > 1.0 else 0
+    return d0, d1, d2
+
+
+@numba.njit(cache=True, inline="always")
+def catmull_rom(t):
+    """Weights of the 4 nodes i - 1 .. i + 2 of Catmull-Rom at fraction ``t`` of cell i: the
+    cubic Hermite interpolant with central-difference slopes (exact for quadratics on a uniform
+    axis; (0, 1, 0, 0) at t = 0, (0, 0, 1, 0) at t = 1)."""
+    t2 = t * t
+    t3 = t2 * t
+    return (0.5 * (2.0 * t2 - t - t3), 0.5 * (3.0 * t3 - 5.0 * t2) + 1.0,
+            0.5 * (t + 4.0 * t2 - 3.0 * t3), 0.5 * (t3 - t2))
 
 
 @numba.njit(cache=True, inline="always")
 def creep_interp(pk, d0, d1, d2, p, t0, t1, t2, t3):
-    """Quadrilinear interpolation in the creep cell at float32 index ``p``: (fx, fy, mz).
+    """The creep interpolant in the cell at int16 index ``p`` (`_creep_locate`): (fx, fy, mz).
 
-    Outputs innermost and t paired (`lookup.layout`), so the 8 corner groups of the first
-    three axes are 4 reads of 12 floats, the two sigma and two t nodes of a (ln(a/b), s) corner
-    (`lookup._intrinsics.blend_pairs` with sigma step CREEP_PAIR: along sigma, then the trilinear
-    weights, three outputs per vector instruction, in float64). Exact at the nodes (the stored
-    float32 values): the weights are then 0 and 1.
+    Linear in ln(a/b) (fraction t0) and t (t2), Catmull-Rom (`catmull_rom`) in s (t1) and
+    sigma (t3): 16 rows of 4 sigma nodes, the row (ln(a/b), t, s) weights times the sigma
+    combination (`lookup._intrinsics.blend_creep`), times the outputs' int16 scales. Exact at
+    the nodes: the weights are then 0 and 1. Where the cubic overshoots the nodes' largest
+    |(fx, fy)| (header word H_FMAX: 1 for a Coulomb creep law, |F| <= mu N) it is scaled back
+    to it: full sliding is the bound of the force, not a node value a stencil may pass.
     """
     u0 = 1.0 - t0
-    u1 = 1.0 - t1
     u2 = 1.0 - t2
-    w00 = u0 * u1
-    w10 = t0 * u1
-    w01 = u0 * t1
-    w11 = t0 * t1
-    q = p + d2
-    return blend_pairs(float32_words(pk),
-                       (p, p + d0, p + d1, p + d0 + d1, q, q + d0, q + d1, q + d0 + d1),
-                       (w00 * u2, w10 * u2, w01 * u2, w11 * u2, w00 * t2, w10 * t2, w01 * t2,
-                        w11 * t2), t3, CREEP_PAIR)
+    fx, fy, mz = blend_creep(int16_words(pk), p, d0, d1, d2,
+                             (u0 * u2, t0 * u2, u0 * t2, t0 * t2), catmull_rom(t1), catmull_rom(t3))
+    fx *= pk[H_FQ]
+    fy *= pk[H_FQ + 1]
+    top = pk[H_FMAX]
+    f2 = fx * fx + fy * fy
+    if f2 > top * top:
+        k = top / math.sqrt(f2)
+        fx *= k
+        fy *= k
+    return fx, fy, mz * pk[H_FQ + 2]
 
 
 @numba.njit(cache=True, inline="always")

@@ -19,11 +19,17 @@ each part on a 64-byte line):
                                     of the cell (and values at all 8); of word 1: not at all 8
                                     corners (the query reads the slot's fold margin)
     creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`)
-    creep F     [ab, s, t - 1, sigma, 2, 3]   (fx, fy, mz) on the folded domain, t paired: at
-                                    t cell j, nodes j and j + 1 side by side, so a query reads
-                                    4 groups of 12 floats (6.5 lines) instead of 8 of 6 (10.9);
-                                    float32, two per word, then at least one zero float32 (the
-                                    interpolation reads 4 values per 3)
+    creep F     [ab, t, s + 2, sigma + 5, 3]   (fx, fy, mz) on the folded domain, int16 fixed
+                                    point (value = q * scale of its output, header words
+                                    `H_FQ`..+2: 1.5e-5 of the output's largest |value|), four per
+                                    word. Catmull-Rom along s and sigma reads 4 consecutive nodes
+                                    per axis, so each axis carries a ghost node at either end
+                                    (the quadratic through the 3 nodes next to it, the line
+                                    through 2 on a 2-node axis) and sigma is stored as its two
+                                    halves [-1, 0] and [0, 1], each with its ghosts (sigma = 0 is a
+                                    kink of the forces, which no stencil crosses): a query reads
+                                    2 x 2 x 4 rows of 4 sigma nodes x 3 outputs (12 int16, 24
+                                    bytes) (`creep_extended`). Then 16 zero int16.
     kalker      [n, KALKER_RECORD]  c11, c22, c23 and a zero word on the uniform ln(a/b) nodes
                                     of the table's kalker/ group (the forces' c_ij)
 
@@ -80,7 +86,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 6
+PACK_VERSION = 7
 #: Header words (float64 each; counts and offsets are exact integers).
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
@@ -90,9 +96,11 @@ H_INVH = 12
 H_INVH_TY, H_INVH_ROLL, H_INVH_YAW, H_INVH_AB, H_INVH_S, H_INVH_T, H_INVH_SIGMA = (
     H_INVH + i for i in range(len(PACK_AXES)))
 H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS = 19, 20, 21, 22, 23, 24  # offsets
-H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the float32 block)
+H_LOG_AB, H_S, H_T, H_SIGMA, H_F = 25, 26, 27, 28, 29  # offsets (H_F: of the int16 block)
 H_LENGTH = 30  # total length of the packed array
 H_NK, H_KC, H_KX0, H_KINVH = 31, 32, 33, 34  # kalker: nodes, offset, first ln(a/b), 1/step
+H_FQ = 35  # scale of the int16 creep values of fx, fy, mz (words 35, 36, 37)
+H_FMAX = 38  # the largest hypot(fx, fy) of the creep nodes held: the interpolant's bound
 HEADER = 40
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
@@ -102,8 +110,15 @@ assert P_K < RECORD_A and NFIELD - RECORD_A <= RECORD_B and P_MARGIN >= RECORD_A
 CELL_WORDS = 2
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
-#: Values per t-paired creep group (two t nodes of the 3 outputs) and per t node.
-CREEP_PAIR, CREEP_NOUT = 6, 3
+#: Outputs per creep node; int16 values per creep row a query reads (4 sigma nodes x 3).
+CREEP_NOUT = 3
+CREEP_ROW = 4 * CREEP_NOUT
+#: Ghost nodes the extended creep block adds to the s axis (one per end) and to sigma (two
+#: halves with one per end, less the shared node 0: `creep_extended`).
+CREEP_S_GHOSTS, CREEP_SIGMA_GHOSTS = 2, 5
+#: Largest |int16| of the creep block, the quanta kept free below it for the ghosts of the
+#: rounded nodes (`creep_quantised`), and the block's closing zeros.
+CREEP_QMAX, CREEP_QMARGIN, CREEP_PAD = 32767, 32, 16
 
 
 def inv_step(axis: np.ndarray) -> float:
@@ -150,6 +165,50 @@ def cell_masks(valid: np.ndarray) -> np.ndarray:
                     axis=-1).astype(np.float64)
 
 
+def _ghosts(v: np.ndarray, axis: int) -> np.ndarray:
+    """``v`` with a ghost node before and after along ``axis``: the quadratic through the 3
+    nodes next to each end (the line through 2 on a 2-node axis), so that Catmull-Rom with
+    them reproduces quadratics (lines) up to the ends."""
+    v = np.moveaxis(v, axis, 0)
+    if v.shape[0] >= 3:
+        lo = 3.0 * v[0] - 3.0 * v[1] + v[2]
+        hi = 3.0 * v[-1] - 3.0 * v[-2] + v[-3]
+    else:
+        lo, hi = 2.0 * v[0] - v[1], 2.0 * v[1] - v[0]
+    return np.moveaxis(np.concatenate([lo[None], v, hi[None]]), 0, axis)
+
+
+def creep_extended(F: np.ndarray) -> np.ndarray:
+    """The creep block's node values before quantisation: ``F`` (nab, ns, nt, nsigma, 3) on the
+    table's nodes (nsigma odd, node (nsigma - 1)/2 at sigma = 0) to (nab, nt, ns + 2,
+    nsigma + 5, 3): t before s, s with its ghosts, sigma as the halves [-1, 0] and [0, 1], each
+    with its ghosts (`_ghosts`), side by side (`creep_nodes` is the inverse)."""
+    c = (F.shape[3] - 1) // 2
+    E = np.transpose(np.asarray(F, dtype=np.float64), (0, 2, 1, 3, 4))
+    E = _ghosts(E, 2)
+    return np.concatenate([_ghosts(E[:, :, :, :c + 1], 3), _ghosts(E[:, :, :, c:], 3)], axis=3)
+
+
+def creep_nodes(E: np.ndarray) -> np.ndarray:
+    """The node values (nab, ns, nt, nsigma, 3) of an extended creep block (`creep_extended`)."""
+    c = (E.shape[3] - 5) // 2
+    E = E[:, :, 1:-1]
+    F = np.concatenate([E[:, :, :, 1:c + 2], E[:, :, :, c + 5:-1]], axis=3)
+    return np.transpose(F, (0, 2, 1, 3, 4))
+
+
+def creep_quantised(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``creep_extended(F)`` as int16 and the scale of each output (value = q * scale): the
+    nodes rounded to nearest, the ghosts the exact integer quadratics of the rounded nodes
+    (3 q1 - 3 q2 + q3: a ghost adds no rounding of its own, so the block is exact for what its
+    nodes sample), the scale such that the largest |value| of an output, ghosts included, is
+    CREEP_QMAX - CREEP_QMARGIN quanta (rounding the nodes moves a ghost by 3.5 quanta at most,
+    a corner ghost of both axes by 24.5)."""
+    top = np.max(np.abs(creep_extended(F)), axis=(0, 1, 2, 3))
+    scale = np.where(top > 0.0, top / (CREEP_QMAX - CREEP_QMARGIN), 1.0)
+    return creep_extended(np.rint(F / scale)).astype(np.int16), scale
+
+
 def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
          sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
@@ -158,9 +217,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
 
     ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) codes
     (`cell_masks`; a bool array: every True a contact),
-    ``F`` (nab, ns, nt, nsigma, 3), held as float32 (rounded to nearest: 6e-8 relative, four
-    orders below the table's own interpolation and FASTSIM errors; half the bytes a random
-    creep query reads); axes increasing; ``creep_scale`` c of s = m/(m + c); ``G`` shear
+    ``F`` (nab, ns, nt, nsigma, 3), finite, nsigma odd, held as int16 (`creep_quantised`:
+    rounded to 1.5e-5 of each output's largest |value|, two orders below the table's own
+    interpolation and FASTSIM errors; a quarter of the bytes of float64); axes increasing;
+    ``creep_scale`` c of s = m/(m + c); ``G`` shear
     modulus (Pa); ``kalker_log_ab`` (n,) uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22,
     c23 there (the table's kalker/ group).
     """
@@ -177,8 +237,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
         raise ValueError(f"pose valid {np.shape(valid)}, values {values.shape[:4]}")
     if np.shape(F) != (nab, ns, nt, nsig, CREEP_NOUT):
         raise ValueError(f"creep F {np.shape(F)}, axes give {(nab, ns, nt, nsig, CREEP_NOUT)}")
-    if ns < 2 or nt < 2 or nsig < 2:
-        raise ValueError("the creep axes s, t, sigma need two nodes at least")
+    if ns < 2 or nt < 2 or nsig < 3 or nsig % 2 == 0:
+        raise ValueError("the creep axes s, t need two nodes at least, sigma an odd count >= 3 "
+                         "(a node at sigma = 0)")
     valid = np.asarray(valid).astype(np.uint8)
     held = valid != 0
     if np.any(held & ~(values[..., P_K] > 0.0)):
@@ -189,11 +250,11 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     rec_b = np.zeros(values.shape[:4] + (RECORD_B,))
     rec_b[..., :NFIELD - RECORD_A] = values[..., RECORD_A:]
     F = np.asarray(F, dtype=np.float64)
-    if np.any(np.abs(F) > np.finfo(np.float32).max):
-        raise ValueError("creep F holds values that are not finite in float32 (|F| > 3.4e38)")
-    paired = np.stack([F[:, :, :-1], F[:, :, 1:]], axis=4)  # (ab, s, t cell, sigma, 2, 3)
-    f32 = np.zeros(2 * (paired.size // 2 + 1), dtype=np.float32)  # >= 1 closing zero
-    f32[:paired.size] = paired.ravel()
+    if not np.all(np.isfinite(F)):
+        raise ValueError("creep F holds values that are not finite")
+    q, fscale = creep_quantised(F)
+    i16 = np.zeros(-(-(q.size + CREEP_PAD) // 4) * 4, dtype=np.int16)
+    i16[:q.size] = q.ravel()
     kx = np.asarray(kalker_log_ab, dtype=np.float64).ravel()
     kinv = inv_step(kx)
     if kx.size < 2 or kinv == 0.0 or np.shape(kalker_c) != (kx.size, len(KALKER_FIELDS)):
@@ -201,7 +262,7 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
                          f"got {kx.size} nodes (uniform: {kinv != 0.0}), {np.shape(kalker_c)}")
     kal = np.zeros((kx.size, KALKER_RECORD))
     kal[:, :len(KALKER_FIELDS)] = kalker_c
-    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], f32.view(np.float64), kal]
+    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], i16.view(np.float64), kal]
     keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F, H_KC]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
@@ -209,6 +270,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     head[[H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G]] = (nab, ns, nt, nsig, creep_scale, G)
     head[H_INVH:H_INVH + len(PACK_AXES)] = [inv_step(a) for a in axes]
     head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
+    head[H_FQ:H_FQ + CREEP_NOUT] = fscale
+    held = np.rint(F / fscale) * fscale  # the node values the block holds
+    head[H_FMAX] = float(np.hypot(held[..., 0], held[..., 1]).max())
     off = HEADER
     for key, part in zip(keys, parts, strict=True):
         off = -(-off // 8) * 8  # each part starts on a 64-byte line
@@ -228,10 +292,11 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
 
 def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
     """Read-only views of the parts of a packed table (names of `pack`, plus ``cells``,
-    ``records_a``, ``records_b``, ``F_paired`` (float32) and ``kalker`` (n, 4)); ``values`` (the
-    pose fields of both record blocks), ``held`` (k_hertz != 0: a contact or values continued
-    from one), ``F`` (float32, from
-    ``F_paired``), ``kalker_log_ab`` and ``kalker_c`` (n, 3) are new arrays."""
+    ``records_a``, ``records_b``, ``F_int16`` (the extended creep block, `creep_extended`) and
+    ``kalker`` (n, 4)); ``values`` (the pose fields of both record blocks), ``held`` (k_hertz
+    != 0: a contact or values continued from one), ``F_scale`` (3,), ``F`` (the node values
+    the block holds, `creep_nodes`), ``kalker_log_ab`` and ``kalker_c`` (n, 3) are new
+    arrays."""
     n = {k: int(pk[h]) for k, h in (("ty", H_NTY), ("roll", H_NROLL), ("yaw", H_NYAW),
                                    ("slot", H_NSLOT), ("ab", H_NAB), ("s", H_NS), ("t", H_NT),
                                    ("sigma", H_NSIGMA))}
@@ -241,21 +306,22 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
         "cells": tuple(max(m - 1, 1) for m in p3) + (CELL_WORDS,),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
-        "F_paired": (n["ab"], n["s"], n["t"] - 1, n["sigma"], 2, CREEP_NOUT),
+        "F_int16": (n["ab"], n["t"], n["s"] + CREEP_S_GHOSTS, n["sigma"] + CREEP_SIGMA_GHOSTS,
+                    CREEP_NOUT),
         "kalker": (int(pk[H_NK]), KALKER_RECORD),
     }  # fmt: skip
     heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
-                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F_paired=H_F, kalker=H_KC)
+                 log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F_int16=H_F, kalker=H_KC)
     out = {}
     for name, shape in shapes.items():
         off = int(pk[heads[name]])
         size = int(np.prod(shape))
-        if name == "F_paired":
-            out[name] = pk[off:].view(np.float32)[:size].reshape(shape)
+        if name == "F_int16":
+            out[name] = pk[off:].view(np.int16)[:size].reshape(shape)
         else:
             out[name] = pk[off:off + size].reshape(shape)
-    fp = out["F_paired"]
-    out["F"] = np.concatenate([fp[:, :, :, :, 0], fp[:, :, -1:, :, 1]], axis=2)
+    out["F_scale"] = pk[H_FQ:H_FQ + CREEP_NOUT].copy()
+    out["F"] = creep_nodes(out["F_int16"] * out["F_scale"])
     a, b = out["records_a"], out["records_b"]
     out["held"] = a[..., P_K] != 0.0
     out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
@@ -333,12 +399,13 @@ def pose_spans_ok(pk):
 
 @numba.njit(cache=True, inline="always")
 def creep_spans_ok(pk):
-    """`pose_spans_ok` for the creep part (axes, t-paired float32 block)."""
+    """`pose_spans_ok` for the creep part (axes, extended int16 block and its closing zeros)."""
     nab, ns, nt, nsig = pk[H_NAB], pk[H_NS], pk[H_NT], pk[H_NSIGMA]
     length = pk[H_LENGTH]
     lim = 1e15
-    words = 0.5 * (nab * ns * (nt - 1.0) * nsig * CREEP_PAIR) + 1.0  # with the closing zero
-    return ((nab >= 1.0) & (ns >= 2.0) & (nt >= 2.0) & (nsig >= 2.0) & (nab < lim)
+    words = 0.25 * (nab * nt * (ns + CREEP_S_GHOSTS) * (nsig + CREEP_SIGMA_GHOSTS) * CREEP_NOUT
+                    + CREEP_PAD)
+    return ((nab >= 1.0) & (ns >= 2.0) & (nt >= 2.0) & (nsig >= 3.0) & (nab < lim)
             & (ns < lim) & (nt < lim) & (nsig < lim)
             & _span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
             & _span(pk, H_T, nt, length) & _span(pk, H_SIGMA, nsig, length)

@@ -33,7 +33,7 @@ import numpy as np
 
 from lookup._intrinsics import (
     borrow,
-    float32_words,
+    int16_words,
     lowest_bit,
     prefetch,
     prefetch_l1,
@@ -58,7 +58,6 @@ from lookup.layout import (
     C_MZ,
     CELL_WORDS,
     CREEP_NOUT,
-    CREEP_PAIR,
     H_A,
     H_B,
     H_CELLS,
@@ -160,7 +159,7 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
         if k < n:
             r = k & (RING - 1)
             p, t0, t1, t2, t3, sx, sy, o = creep_cell(pk, hd, a_over_b[k], ux[k], uy[k], uphi[k])
-            _creep_prefetch(pk, d0, d1, p, True)
+            _creep_prefetch(pk, d0, d1, d2, p, True)
             prefetch_write(out, CREEP_NOUT * k)
             if (k & (INPUT_LINE - 1)) == 0:  # the input streams
                 prefetch_l1(a_over_b, k + INPUT_AHEAD)
@@ -187,20 +186,16 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_prefetch(pk, d0, d1, p, l1):
-    """Prefetch the lines of the creep cell at float32 index ``p``: 4 (ln(a/b), s) corners of
-    2 x 2 x 3 values (at most two lines each, from p to p + 2 CREEP_PAIR - 1), into L1 when
-    ``l1``."""
-    f = float32_words(pk)
-    last = 2 * CREEP_PAIR - 1
-    _pf(f, p, l1)
-    _pf(f, p + last, l1)
-    _pf(f, p + d0, l1)
-    _pf(f, p + d0 + last, l1)
-    _pf(f, p + d1, l1)
-    _pf(f, p + d1 + last, l1)
-    _pf(f, p + d0 + d1, l1)
-    _pf(f, p + d0 + d1 + last, l1)
+def _creep_prefetch(pk, d0, d1, d2, p, l1):
+    """Prefetch the lines of the creep cell at int16 index ``p`` (`lookup.interp.creep_interp`):
+    16 rows of 12 int16 (at most two lines each: their first is prefetched), into L1 when ``l1``."""
+    q = int16_words(pk)
+    for corner in range(4):
+        o = p + (d0 if corner & 1 else 0) + (d1 if corner & 2 else 0)
+        _pf(q, o, l1)
+        _pf(q, o + d2, l1)
+        _pf(q, o + 2 * d2, l1)
+        _pf(q, o + 3 * d2, l1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -431,7 +426,7 @@ def _forces_pipeline(pk, poses, creepages, mode, outputs, work, ring):
                 rec[r, s, _R_FY] = fys
                 rec[r, s, _R_MZ] = mzs
                 if fxs != 0.0:
-                    _creep_prefetch(pk, d0, d1, p, False)
+                    _creep_prefetch(pk, d0, d1, d2, p, False)
         j = m - CREEP_AHEAD  # creep forces, resultant
         if j >= 0:
             r = j & (RING - 1)

@@ -20,10 +20,12 @@ right (Fy_track, Fz_track) = Fy (cos g, -sin g) + N (sin g, cos g).
 Interpolation: trilinear per slot (its values continued onto the corners of a cell where its
 contact does not exist), a slot is valid where its interpolated fold margin is >= 0, or, where
 no slot is, the slot of largest margin (two contacts never blended);
-creep table quadrilinear with the symmetries (`lookup.interp`). Both are exact at nodes; the
-runtime holds the creep forces in float32 (half the memory traffic of a random query), so its
-nodes are the file's values rounded to float32 (2**-24 relative, far below the table's
-interpolation error); ``Table.F`` is that float32 array.
+creep table Catmull-Rom (cubic) along s and sigma, linear along ln(a/b) and t, with the
+symmetries (`lookup.interp`). Both are exact at nodes; the runtime holds the creep forces in
+int16 fixed point (a quarter of the bytes of float64: the creep block is 7.4 MiB for the
+default grid), so its nodes are the file's values rounded to 1/65534 of each output's largest
+|value| (1.5e-5 of mu N for fx, fy: far below the interpolation error); ``Table.F`` holds
+those values.
 
 Out of range (``outside=``): "raise" (default, OutsideTableError naming the query and the
 range), "clamp" (clamp to the table edge and flag in ``outside``), "nan" (NaN results, flagged).
@@ -275,7 +277,10 @@ class Table:
         self.pose_codes: np.ndarray = valid
         #: (ty, roll, yaw, slot) bool: the slot holds a contact at the node
         self.pose_valid: np.ndarray = valid == fmt.VALID_CONTACT
-        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3) float32, as in the block
+        self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3): the node values the block holds
+        #: (3,) the largest rounding of a node value of fx, fy, mz in the block (half its int16
+        #: quantum, `lookup.layout.creep_quantised`): how far Table.F may be off the file's F
+        self.creep_resolution: np.ndarray = 0.5 * parts["F_scale"]
 
     @property
     def pose_values(self) -> np.ndarray:

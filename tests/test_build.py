@@ -136,7 +136,9 @@ def test_creep_symmetry_reconstruction(tiny_table):
         u = [sg * v for sg, v in zip(signs, creep_from_coordinates(*node, ab, c), strict=True)]
         got = t.creep(ab, *u)
         ref = fastsim_normalised(*u, ab, nx=16, ny=16)
-        np.testing.assert_allclose([got.fx, got.fy, got.mz], ref, atol=1e-12)
+        # at a node: the int16 rounding of the packed block (Table.creep_resolution)
+        np.testing.assert_allclose([got.fx, got.fy, got.mz], ref, rtol=0,
+                                   atol=t.creep_resolution.max() + 1e-6)
         assert not got.outside
 
 

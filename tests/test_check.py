@@ -43,7 +43,8 @@ def _with_creep_offset(table, offset: float):
     t._pk = layout.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_codes,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
                          table.G, table.kalker_log_ab, table.kalker_c)
-    t.F = layout.unpack(t._pk)["F"]
+    parts = layout.unpack(t._pk)
+    t.F, t.creep_resolution = parts["F"], 0.5 * parts["F_scale"]
     return t
 
 
@@ -53,12 +54,20 @@ def test_stats_ignores_non_finite_and_reports_empty():
     assert stats(np.array([])) == {"max": None, "p99": None, "median": None, "n": 0}
 
 
-def test_table_equals_direct_path_at_nodes(at_nodes):
+def _rounding(table) -> tuple[float, float]:
+    """Largest error of a creep node value in |F| = hypot(fx, fy) and in mz: the int16 rounding
+    of the block (`Table.creep_resolution`) and the float32 sums of the interpolation."""
+    r = table.creep_resolution
+    return float(np.hypot(r[0], r[1])) + 2e-6, float(r[2]) + 2e-6
+
+
+def test_table_equals_direct_path_at_nodes(table, at_nodes):
     """At grid nodes the table holds exactly what the direct path computes (the creep forces
-    to their float32 rounding, |f| <= 1: < 2**-24 per component)."""
+    to the int16 rounding of the packed block, `Table.creep_resolution`)."""
     assert at_nodes["creep"]["force"]["n"] == 300
-    assert at_nodes["creep"]["force"]["max"] < 1e-7
-    assert at_nodes["creep"]["mz"]["max"] < 1e-7
+    force, mz = _rounding(table)
+    assert at_nodes["creep"]["force"]["max"] <= force
+    assert at_nodes["creep"]["mz"]["max"] <= mz
     for section in (at_nodes["pose"], at_nodes["near_jumps"]["pose"]):
         assert section["unmatched_direct"] == 0 and section["unmatched_table"] == 0
         for name, s in section["fields"].items():
@@ -78,9 +87,11 @@ def test_injected_creep_error_is_detected_with_its_magnitude(table):
     bad = _with_creep_offset(table, 0.01)
     r = check_table(bad, samples=300, end_to_end_samples=0, seed=1, at_nodes=True)
     f = r["creep"]["force"]
-    assert f["median"] == pytest.approx(0.01, abs=1e-7)  # float32 nodes
-    assert f["max"] == pytest.approx(0.01, abs=1e-7)
-    assert r["creep"]["mz"]["max"] < 1e-7  # only fx was changed
+    # the table's node values rounded twice: into the table's block, then into bad's
+    force, mz = np.add(_rounding(table), _rounding(bad))
+    assert f["median"] == pytest.approx(0.01, abs=force)  # int16 nodes
+    assert f["max"] == pytest.approx(0.01, abs=force)
+    assert r["creep"]["mz"]["max"] <= mz  # only fx was changed
     assert failures(r, 0.005) and not failures({**r, "end_to_end": {"force": {"p99": 0.0}}}, 0.02)
 
 
@@ -182,7 +193,7 @@ def test_a_table_of_the_elliptic_traction_bound_is_checked_with_that_bound(tmp_p
     assert model.bound == "elliptic"
     r = check_table(t, samples=200, end_to_end_samples=8, seed=5, at_nodes=True)
     assert r["direct"]["fastsim"]["bound"] == "elliptic"
-    assert r["creep"]["force"]["max"] < 1e-7
+    assert r["creep"]["force"]["max"] <= _rounding(t)[0]
     assert r["end_to_end"]["force"]["n"] > 0 and r["end_to_end"]["no_direct_contact"] == 0
     args = (-3 * MM, 0.0, 0.0, 80e3, 2e-3, 1e-3, 0.5, 0.3)  # ty, roll, yaw, N, xi, eta, phi, mu
     elliptic = direct_forces(model, *args)

@@ -226,8 +226,34 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
     return fields, mag, valid, outside
 
 
+def _catmull_rom(axis, x, lo, hi):
+    """Node indices (n, 4) and weights (n, 4) of Catmull-Rom at x on the uniform nodes
+    axis[lo..hi] (per query), a missing end node replaced by the quadratic through the 3 nodes
+    next to it (the line through 2 if the segment has 2)."""
+    i = np.clip(np.searchsorted(axis, x, side="right") - 1, lo, hi - 1)
+    f = (x - axis[i]) / (axis[i + 1] - axis[i])
+    w = np.stack([0.5 * (2 * f**2 - f - f**3), 1.5 * f**3 - 2.5 * f**2 + 1,
+                  0.5 * (f + 4 * f**2 - 3 * f**3), 0.5 * (f**3 - f**2)], axis=1)
+    idx = i[:, None] + np.arange(-1, 3)
+    n = hi - lo + 1
+    for end, ghost, inner in ((0, idx[:, 0] < lo, (1, 2, 3)), (3, idx[:, 3] > hi, (2, 1, 0))):
+        g = w[:, end] * ghost
+        w[:, end] -= g
+        if np.any(ghost & (n >= 3)):  # 3 f_near - 3 f_next + f_far
+            q = ghost & (n >= 3)
+            w[q, inner[0]] += 3 * g[q]
+            w[q, inner[1]] -= 3 * g[q]
+            w[q, inner[2]] += g[q]
+        q = ghost & (n < 3)  # 2 f_near - f_next
+        w[q, inner[0]] += 2 * g[q]
+        w[q, inner[1]] -= g[q]
+    return np.clip(idx, 0, axis.size - 1), w
+
+
 def _ref_creep(table, ab, ux, uy, uphi):
-    """(fx, fy, mz) (n, 3), their scale, outside: fold, mirror, quadrilinear on table.F."""
+    """(fx, fy, mz) (n, 3), their scale, outside: fold, mirror, then linear in ln(a/b) and t,
+    Catmull-Rom in s and in the sigma half holding the query, on table.F, |(fx, fy)| bounded
+    by the nodes' largest."""
     lab = np.log(ab)
     outside = (lab < table.log_ab[0]) | (lab > table.log_ab[-1])
     lab = np.clip(lab, table.log_ab[0], table.log_ab[-1])
@@ -246,18 +272,28 @@ def _ref_creep(table, ab, ux, uy, uphi):
         sigma = np.where(m > 0, w / m, 0.0)
         s = np.where(inf, 1.0, m / (m + table.creep_scale))
     F = table.F.astype(np.float64)
-    axes = (table.log_ab, table.s, table.t, table.sigma)
-    cells = [_cell(a, x) for a, x in zip(axes, (lab, s, t, sigma), strict=True)]
-    acc = np.zeros((ab.size, 3))
-    mag = np.zeros((ab.size, 3))
-    for c in np.ndindex(2, 2, 2, 2):
-        idx, wt = [], np.ones(ab.size)
-        for d, (i, f, _) in enumerate(cells):
-            idx.append(i + min(c[d], axes[d].size - 1))
-            wt = wt * (f if c[d] else 1.0 - f)
-        v = F[idx[0], idx[1], idx[2], idx[3]]
-        acc += wt[:, None] * v
-        mag += wt[:, None] * np.abs(v)
+    n = ab.size
+    linear = [_cell(a, x)[:2] for a, x in ((table.log_ab, lab), (table.t, t))]
+    zero = (table.sigma.size - 1) // 2
+    upper = sigma >= 0.0
+    si, sw = _catmull_rom(table.s, s, np.zeros(n, int), np.full(n, table.s.size - 1))
+    gi, gw = _catmull_rom(table.sigma, sigma, np.where(upper, zero, 0),
+                          np.where(upper, table.sigma.size - 1, zero))
+    acc = np.zeros((n, 3))
+    mag = np.zeros((n, 3))
+    for c0, c2 in np.ndindex(2, 2):
+        (i0, f0), (i2, f2) = linear
+        j0 = i0 + min(c0, table.log_ab.size - 1)
+        wt = (f0 if c0 else 1.0 - f0) * (f2 if c2 else 1.0 - f2)
+        for a in range(4):
+            for b in range(4):
+                v = F[j0, si[:, a], i2 + c2, gi[:, b]]
+                term = (wt * sw[:, a] * gw[:, b])[:, None] * v
+                acc += term
+                mag += np.abs(term)
+    top = np.hypot(F[..., 0], F[..., 1]).max()  # the bound: the nodes' largest |(fx, fy)|
+    over = np.hypot(acc[:, 0], acc[:, 1]) > top
+    acc[over, :2] *= (top / np.hypot(acc[over, 0], acc[over, 1]))[:, None]
     acc *= np.stack([sx, sy, sy], axis=1)
     return acc, mag, outside
 

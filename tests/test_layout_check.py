@@ -76,7 +76,7 @@ def _crafted(pk):
              ("ns fractional", layout.H_NS, 2.5, layout.LAYOUT_CREEP),
              ("nsigma NaN", layout.H_NSIGMA, np.nan, layout.LAYOUT_CREEP),
              ("nt 1", layout.H_NT, 1.0, layout.LAYOUT_CREEP),
-             ("nab doubled", layout.H_NAB, None, layout.LAYOUT_CREEP),
+             ("nab x100", layout.H_NAB, None, layout.LAYOUT_CREEP),
              ("F offset past the end", layout.H_F, None, layout.LAYOUT_CREEP),
              ("records offset negative", layout.H_A, -8.0, layout.LAYOUT_POSE),
              ("kalker offset fractional", layout.H_KC, None, layout.LAYOUT_KALKER),
@@ -87,7 +87,7 @@ def _crafted(pk):
     for name, word, value, code in edits:
         b = pk.copy()
         if value is None:
-            value = {"nab doubled": 2 * b[word], "F offset past the end": b[layout.H_LENGTH],
+            value = {"nab x100": 100 * b[word], "F offset past the end": b[layout.H_LENGTH],
                      "kalker offset fractional": b[word] + 0.5,
                      "length beyond the buffer": b.size + 1.0}[name]
         b[word] = value

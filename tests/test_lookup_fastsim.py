@@ -14,7 +14,7 @@ import pytest
 from lookup import open_table
 from lookup.similarity import creep_from_coordinates, flexibilities, reduced_creepages
 from tablegen.mechanics.fastsim import fastsim, fastsim_normalised, fastsim_normalised_batch
-from tests.test_lookup_table import CREEP_SCALE, F32, G, pose_field, write_synthetic
+from tests.test_lookup_table import CREEP_SCALE, G, creep_atol, pose_field, write_synthetic
 
 NX, NY = 24, 12
 LOG_AB = np.log([0.5, 1.0, 2.0])
@@ -45,7 +45,7 @@ def table(tmp_path_factory):
                                    (-1, 1, -1), (-1, -1, 1), (-1, -1, -1)])
 def test_reconstruction_equals_direct_fastsim_in_every_octant(table, signs):
     # atol: an s = 1 node holds m = SLIDING_MAGNITUDE, which maps back to s = 1 - O(1e-12);
-    # rtol: the float32 rounding of the stored node.
+    # and the int16 rounding of the stored node (creep_atol).
     for lab in LOG_AB:
         for s1 in CS:
             for s2 in CT:
@@ -54,7 +54,7 @@ def test_reconstruction_equals_direct_fastsim_in_every_octant(table, signs):
                               zip(signs, _unmap(s1, s2, s3, np.exp(lab)), strict=True))
                     got = table.creep(np.exp(lab), *u)[:3]
                     want = fastsim_normalised(*u, np.exp(lab), nx=NX, ny=NY)
-                    np.testing.assert_allclose(got, want, rtol=F32, atol=1e-10,
+                    np.testing.assert_allclose(got, want, rtol=0, atol=creep_atol(table.F) + 1e-10,
                                                err_msg=f"s={s1, s2, s3} signs={signs}")
 
 
@@ -79,7 +79,7 @@ def test_forces_equal_dimensional_fastsim_at_a_creep_node(table):
         res = table.forces(-0.004, 0.0, 0.0, xi, eta, phi, mu, N=N)
         direct = fastsim(a, b, xi, eta, phi, N, mu, G, c11, c22, c23, nx=NX, ny=NY)
         np.testing.assert_allclose([res["Fx"][0], res["Fy"][0], res["Mz"][0]], direct[:3],
-                                   rtol=F32 + 1e-9, atol=1e-9 * N)  # float32 nodes
+                                   rtol=1e-9, atol=creep_atol(table.F) * mu * N)  # int16 nodes
 
 
 def test_hertz_reduced_creepages_equal_the_flexibility_route():

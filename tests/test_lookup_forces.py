@@ -10,6 +10,8 @@ from lookup import OutsideTableError, open_table
 from tablegen.mechanics.hertz import hertz, hertz_constants
 from tests.test_lookup_table import (
     BASE,
+    CREEP_SCALE,
+    CS,
     NSLOT,
     ROLL,
     TY,
@@ -124,6 +126,11 @@ def test_kalker_linear_limit_through_the_similarity_scaling(table, which):
     rng = np.random.default_rng(7)
     t, r, y = random_poses(rng, 50, TY[0], -0.001)
     creep = 1e-9  # reduced creepage ~1e-6: s = m/(m+c) is linear in m to 1e-6
+    # the slope at s = 0 is the one-sided quadratic (4 f1 - f2 - 3 f0)/(2 h) of the int16 nodes
+    # (Catmull-Rom with the ghost node): each rounded by creep_resolution, so off by at most
+    # 8 r/(2 h) of the synthetic slope (4/pi) c
+    h = CS[1] - CS[0]
+    rtol = 4.0 * table.creep_resolution[:2].max() / (h * 4.0 / np.pi * CREEP_SCALE) + 1e-6
     kw = {"xi": 0.0, "eta": 0.0, "phi": 0.0, which: creep}
     for mu in (0.1, 0.4):
         res = table.forces(t, r, y, mu=mu, N=7e4, **kw)
@@ -133,7 +140,7 @@ def test_kalker_linear_limit_through_the_similarity_scaling(table, which):
             got, want = res["Fx"][:, 0], -G * a * b * c["c11"] * creep
         else:
             got, want = res["Fy"][:, 0], -G * a * b * c["c22"] * creep
-        np.testing.assert_allclose(got, want, rtol=1e-5)
+        np.testing.assert_allclose(got, want, rtol=rtol)
 
 
 def test_right_wheel_is_the_mirror_of_the_left(table):

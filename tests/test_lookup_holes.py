@@ -19,8 +19,8 @@ def _args(valid, margin):
     P[..., POSE_FIELD_INDEX["margin"]] = margin
     for s in range(3):
         P[..., s, POSE_FIELD_INDEX["gamma"]] = 0.1 * (s + 1)
-    s, t, sigma = np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([-1.0, 1.0])
-    F = np.zeros((1, 2, 2, 2, 3))  # a creep part, unused here
+    s, t, sigma = np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([-1.0, 0.0, 1.0])
+    F = np.zeros((1, 2, 2, 3, 3))  # a creep part, unused here
     kalker = np.array([-1.0, 1.0]), np.full((2, 3), 3.0)  # unused here
     pk = pack(ty, roll, yaw, P, valid, np.array([0.0]), s, t, sigma, F, 3.0, 8e10, *kalker)
     # writable, as a C host's buffer: the geometry_point specialisation tests/test_cabi.py and

@@ -6,7 +6,7 @@ import pytest
 from scipy import ndimage
 
 from lookup import layout
-from lookup._intrinsics import blend_pairs, blend_rows, borrow, lowest_bit
+from lookup._intrinsics import blend_creep, blend_rows, borrow, int16_words, lowest_bit
 from lookup.format import POSE_FIELD_INDEX
 
 
@@ -31,7 +31,7 @@ def test_pack_unpack_round_trip_and_read_only():
     p = _parts(np.random.default_rng(1))
     pk = layout.pack(**p, creep_scale=3.0, G=8e10)
     got = layout.unpack(pk)
-    p["F"] = p["F"].astype(np.float32)  # the block holds the creep forces in float32
+    F = p.pop("F")
     k = POSE_FIELD_INDEX["k_hertz"]
     p["values"][..., k][p["valid"] == 0] = 0.0  # the block marks an empty slot by k_hertz = 0
     np.testing.assert_array_equal(got["held"], p.pop("valid") != 0)
@@ -40,10 +40,16 @@ def test_pack_unpack_round_trip_and_read_only():
             np.testing.assert_allclose(got[name], want, rtol=0, atol=1e-15)
             continue
         np.testing.assert_array_equal(got[name], want)
-    assert got["F"].dtype == np.float32
-    # t paired: at t cell j, nodes j and j + 1 side by side
-    np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 0], p["F"][:, :, :-1])
-    np.testing.assert_array_equal(got["F_paired"][:, :, :, :, 1], p["F"][:, :, 1:])
+    # the creep block: int16 fixed point, each output's largest |value| (ghosts included) at
+    # CREEP_QMAX - CREEP_QMARGIN quanta, a node off by half a quantum at most, the ghosts the
+    # integer quadratics of the rounded nodes
+    E = layout.creep_extended(F)
+    np.testing.assert_allclose(got["F_scale"], np.abs(E).max(axis=(0, 1, 2, 3)) / 32735,
+                               rtol=1e-15)
+    assert np.abs(got["F_int16"]).max() <= 32767
+    assert np.all(np.abs(got["F"] - F) <= 0.5 * got["F_scale"] * (1 + 1e-12))
+    np.testing.assert_array_equal(got["F_int16"],
+                                  layout.creep_extended(np.rint(F / got["F_scale"])))
     assert pk[layout.H_LENGTH] == pk.size and pk[layout.H_VERSION] == layout.PACK_VERSION
     assert (pk[layout.H_SCALE], pk[layout.H_G], layout.slot_count(pk)) == (3.0, 8e10, 3)
     with pytest.raises(ValueError):
@@ -83,8 +89,12 @@ def test_pack_refuses_inconsistent_parts():
     with pytest.raises(ValueError, match="were not continued"):
         layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
-    p["F"][1, 2, 0, 3, 1] = 1e39  # finite in float64, not in the block's float32
-    with pytest.raises(ValueError, match="not finite in float32"):
+    p["F"][1, 2, 0, 3, 1] = np.inf
+    with pytest.raises(ValueError, match="not finite"):
+        layout.pack(**p, creep_scale=3.0, G=8e10)
+    p = _parts(np.random.default_rng(3))
+    p["sigma"], p["F"] = p["sigma"][:4], p["F"][:, :, :, :4]  # no node at sigma = 0
+    with pytest.raises(ValueError, match="odd count"):
         layout.pack(**p, creep_scale=3.0, G=8e10)
     p = _parts(np.random.default_rng(3))
     p["kalker_log_ab"][2] += 0.1
@@ -134,35 +144,72 @@ def test_blend_rows_gives_the_bits_of_the_scalar_tree(nf):
             assert (dst[[0, 2]] == 7.0).all()
 
 
+def test_creep_block_ghosts_reproduce_quadratics_and_the_sigma_halves():
+    """The extended block (`creep_extended`): t before s, a ghost node at both ends of s and of
+    each sigma half, on the quadratic through the 3 nodes next to it (a quadratic in s, and in
+    sigma on each side of 0 with a kink at 0, is continued exactly), the halves sharing the
+    node sigma = 0; `creep_nodes` inverts it; a 2-node axis gets linear ghosts."""
+    s, t = np.linspace(0, 1, 5), np.linspace(0, 1, 3)
+    sigma = np.linspace(-1, 1, 7)
+    ab = np.array([-1.0, 1.0])
+
+    def f(ab, s, t, sig):
+        return (1 + ab) * (0.3 + s - 2 * s**2) * (1 + t) + np.where(sig < 0, 3 * sig**2 - sig,
+                                                                     -sig**2 + 2 * sig)
+    g = np.meshgrid(ab, s, t, sigma, indexing="ij")
+    F = np.stack([f(*g), 2 * f(*g), -f(*g)], axis=-1)
+    E = layout.creep_extended(F)
+    assert E.shape == (2, 3, 5 + 2, 7 + 5, 3)
+    se = np.concatenate([[-0.25], s, [1.25]])
+    lo = np.concatenate([[-1 - 1 / 3], sigma[:4], [1 / 3]])  # the lower half and its ghosts
+    hi = np.concatenate([[-1 / 3], sigma[3:], [1 + 1 / 3]])
+    ge = np.meshgrid(ab, t, se, np.concatenate([lo, hi]), indexing="ij")
+    sign = np.concatenate([np.full(6, -1.0), np.full(6, 1.0)])  # which side's quadratic
+    want = (1 + ge[0]) * (0.3 + ge[2] - 2 * ge[2]**2) * (1 + ge[1]) + np.where(
+        sign < 0, 3 * ge[3]**2 - ge[3], -ge[3]**2 + 2 * ge[3])
+    np.testing.assert_allclose(E[..., 0], want, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(layout.creep_nodes(E), F)
+    two = layout.creep_extended(F[:, :2, :, :3])  # s of 2 nodes, sigma halves of 2
+    np.testing.assert_allclose(two[:, :, 0], 2 * two[:, :, 1] - two[:, :, 2], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(two[:, :, :, 0], 2 * two[:, :, :, 1] - two[:, :, :, 2], rtol=0,
+                               atol=1e-12)
+
+
 @numba.njit
-def _pairs(src, q, w, t, d):
-    return blend_pairs(src, (q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]),
-                       (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]), t, d)
+def _creep_sum(pk, p, d0, d1, d2, w, a, b):
+    return blend_creep(int16_words(pk), p, d0, d1, d2, (w[0], w[1], w[2], w[3]),
+                       (a[0], a[1], a[2], a[3]), (b[0], b[1], b[2], b[3]))
 
 
-def test_blend_pairs_gives_the_bits_of_the_scalar_lerp_and_tree():
-    """Each output i: the tree of w_c ((1 - t) src[q_c + i] + t src[q_c + d + i]) over the 8
-    corner groups, bit for bit (sigma step d = 3 and the packed block's 6); t = 0 and t = 1
-    return the first and second node exactly, and a group that ends the array reads only one
-    value past it (the packed block's closing zero); the float32 nodes are widened exactly,
-    the arithmetic is float64."""
+def test_blend_creep_is_the_weighted_sum_of_its_16_rows():
+    """Each output i: sum over corners c and s rows r of w_c a_r sum_j b_j row[3 j + i], the
+    row of 12 int16 at p + (c & 1) d0 + (c >> 1) d1 + r d2 (float32 arithmetic: to 1e-6 of the
+    sum of |terms|); one-hot weights give a node's int16 value exactly."""
     rng = np.random.default_rng(5)
-    src = rng.normal(size=97).astype(np.float32)  # the packed block's float32 creep forces
-    wide = src.astype(np.float64)
-    for d in (3, 6):
-        q = rng.integers(0, 97 - 4 - d, 8)
-        q[7] = 97 - 4 - d  # the last group: its fourth lane reads src[96], the closing value
-        w = rng.random(8)
-        for t in (0.0, 0.37, 1.0):
-            want = []
-            for i in range(3):
-                p = w * ((1.0 - t) * wide[q + i] + t * wide[q + d + i])
-                want.append(((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])))
-            np.testing.assert_array_equal(_pairs(src, q, w, t, d), want)
-        one = np.zeros(8)
-        one[2] = 1.0
-        np.testing.assert_array_equal(_pairs(src, q, one, 0.0, d), src[q[2]:q[2] + 3])
-        np.testing.assert_array_equal(_pairs(src, q, one, 1.0, d), src[q[2] + d:q[2] + d + 3])
+    q = rng.integers(-32767, 32768, 4000).astype(np.int16)
+    pk = np.zeros(1000)
+    pk.view(np.int16)[:] = q
+    wide = q.astype(np.float64)
+    d0, d1, d2 = 1500, 400, 37
+    for _ in range(20):
+        p = int(rng.integers(0, 4000 - d0 - d1 - 3 * d2 - 16))
+        w, a, b = rng.normal(size=4), rng.normal(size=4), rng.normal(size=4)
+        want = np.zeros(3)
+        scale = np.zeros(3)
+        for c in range(4):
+            for r in range(4):
+                o = p + (c & 1) * d0 + (c >> 1) * d1 + r * d2
+                for j in range(4):
+                    term = w[c] * a[r] * b[j] * wide[o + 3 * j:o + 3 * j + 3]
+                    want += term
+                    scale += np.abs(term)
+        np.testing.assert_array_less(np.abs(np.array(_creep_sum(pk, p, d0, d1, d2, w, a, b))
+                                            - want), 1e-6 * scale)
+    one = np.eye(4)
+    for c, r, j in ((0, 0, 0), (3, 2, 1), (1, 3, 3)):
+        o = p + (c & 1) * d0 + (c >> 1) * d1 + r * d2 + 3 * j
+        np.testing.assert_array_equal(_creep_sum(pk, p, d0, d1, d2, one[c], one[r], one[j]),
+                                      wide[o:o + 3])
 
 
 @numba.njit

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lookup import OutsideTableError, TableError, open_table
+from lookup import OutsideTableError, TableError, layout, open_table
 from lookup import format as fmt
 from tablegen.table.output import TableExistsError
 from tablegen.table.writer import TableWriter
@@ -79,10 +79,15 @@ def pose_field(name, slot, ty, roll, yaw):
     return base * (1.0 + rel * trilinear_shape(ty, roll, yaw))
 
 
-#: The runtime holds the creep forces in float32 (`lookup.kernels.pack`): a node value is off
-#: by at most half an ulp, 2**-24 relative, and an interpolated one (positive weights summing
-#: to 1) by at most that times the largest node magnitude.
-F32 = 2.0**-24
+def creep_atol(F: np.ndarray) -> float:
+    """How far the runtime's creep values may be off the function its nodes sample, where the
+    interpolant reproduces it: the int16 fixed point of the packed block
+    (`lookup.layout.creep_quantised`) rounds a node by half a quantum (the largest |value| of an
+    output, ghost nodes included, over CREEP_QMAX - CREEP_QMARGIN), the Catmull-Rom weights
+    (sum of |w| <= 1.25 per axis) carry that to 1.5625 half quanta, and the float32 sums add
+    < 1e-6 of the largest value."""
+    q = float(np.abs(layout.creep_extended(F)).max()) / (layout.CREEP_QMAX - layout.CREEP_QMARGIN)
+    return 1.5625 * 0.5 * q + 1e-6 * q * layout.CREEP_QMAX
 
 
 def creep_fn(log_ab, s, t, sigma):
@@ -324,7 +329,7 @@ def test_fold_margin_decides_a_slot_inside_its_cell(table):
 
 
 def test_creep_exact_with_symmetries_over_the_full_domain(table):
-    """Folding (odd symmetry, mirror) plus quadrilinear interpolation reproduces the analytic
+    """Folding (odd symmetry, mirror) plus the interpolant (exact for it) reproduces the analytic
     symmetric function at random points of all eight sign octants."""
     rng = np.random.default_rng(3)
     n = 2000
@@ -333,7 +338,7 @@ def test_creep_exact_with_symmetries_over_the_full_domain(table):
     fx, fy, mz, flags = table.creep(ab, *u)
     s, t, sigma, sign_x, sign_y = fold(*u, ab)
     want = np.array(creep_fn(np.log(ab), s, t, sigma)) * np.array([sign_x, sign_y, sign_y])
-    atol = F32 * np.abs(table.F).max() + 1e-14
+    atol = creep_atol(table.F)
     for got, exp in zip((fx, fy, mz), want, strict=True):
         np.testing.assert_allclose(got, exp, rtol=1e-12, atol=atol)
     assert not flags.any()
@@ -341,7 +346,7 @@ def test_creep_exact_with_symmetries_over_the_full_domain(table):
 
 def test_creep_full_sliding_limit_and_nodes(table):
     fx, fy, mz, _ = table.creep(1.0, np.inf, 0.0, 0.0)
-    assert fx == pytest.approx(creep_fn(0.0, 1.0, 0.0, 0.0)[0], rel=F32)
+    assert fx == pytest.approx(creep_fn(0.0, 1.0, 0.0, 0.0)[0], abs=creep_atol(table.F))
     fx2, *_ = table.creep(1.0, -np.inf, 0.0, 0.0)
     assert fx2 == -fx
 
