@@ -72,8 +72,14 @@ REQUIRED_ATTRS: tuple[str, ...] = (
 #: JSON `build_identity` hashes (``grids`` without the ``nslots`` the assembly adds).
 IDENTITY_ATTRS: tuple[str, ...] = (
     "wheel", "rail", "wheel_sha256", "rail_sha256", "placement", "material", "grids", "fastsim",
-    "max_contacts",
+    "max_contacts", "creep_model", "exact",
 )
+#: Identity attributes newer than the first tables of this version, with the value those
+#: tables imply (a FASTSIM creep table, no exact solver): hashed only when they differ from it,
+#: so the identities of FASTSIM tables (and their --resume) are those of before.
+IDENTITY_DEFAULTS: dict[str, Any] = {"creep_model": "fastsim", "exact": None}
+#: The creep models a table's ``creep_model`` may name (the theory that filled creep/F).
+CREEP_MODELS: tuple[str, ...] = ("fastsim", "exact")
 #: Root attributes outside `attributes_sha256` (the marker written after it, and itself).
 UNHASHED_ATTRS: tuple[str, ...] = ("complete", "attributes_sha256")
 #: Largest root-attribute document read (bytes): a table's is about 10 kB.
@@ -327,8 +333,11 @@ def attributes_sha256(attrs: Mapping[str, Any]) -> str:
 
 def config_identity(description: Mapping[str, Any]) -> str:
     """SHA-256 (hex) of a build configuration's description (`IDENTITY_ATTRS`): the
-    ``build_identity`` of its table, and what a resumed build must match."""
-    return hashlib.sha256(json.dumps(dict(description), sort_keys=True).encode()).hexdigest()
+    ``build_identity`` of its table, and what a resumed build must match. An attribute of
+    `IDENTITY_DEFAULTS` at its default value is not hashed."""
+    d = {k: v for k, v in description.items()
+         if not (k in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[k])}
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 
 def identity_of_attrs(attrs: Mapping[str, Any]) -> str:
@@ -358,6 +367,14 @@ def _check_attr_types(attrs: Mapping[str, Any], where: str) -> None:
             what = "a mapping" if kind is Mapping else "text"
             raise TableError(f"{where}: root attribute {key!r} must be {what}, got "
                              f"{type(attrs[key]).__name__}")
+    model = attrs.get("creep_model", IDENTITY_DEFAULTS["creep_model"])
+    if model not in CREEP_MODELS:
+        raise TableError(f"{where}: root attribute 'creep_model' = {str(model)[:40]!r} is not "
+                         f"one of {', '.join(CREEP_MODELS)}")
+    if model == "exact" and not (isinstance(attrs.get("exact"), Mapping) and all(
+            isinstance(attrs["exact"].get(k), int) for k in ("nx", "ny"))):
+        raise TableError(f"{where}: an exact table's root attribute 'exact' must be "
+                         "{nx: int, ny: int} (its solver grid)")
     for key in ("placement", "material"):
         bad = [k for k, v in attrs[key].items() if not _number(v)]
         if bad:

@@ -259,6 +259,10 @@ class Table:
             raise TableError(f"{where}: creep/F holds non-finite values")
         self.kalker_log_ab, self.kalker_c = _kalker_arrays(arrays, where)
         self.creep_scale = float(self.attrs[fmt.CREEP_SCALE_ATTR])
+        #: the theory that filled creep/F: "fastsim" or "exact" (Kalker's exact theory, at the
+        #: table's material nu; root attribute ``creep_model``, absent in older FASTSIM tables)
+        self.creep_model: str = str(self.attrs.get("creep_model",
+                                                   fmt.IDENTITY_DEFAULTS["creep_model"]))
         self.G = float(self.attrs["material"]["G"])
         if not self.G > 0:
             raise TableError(f"{where}: material G = {self.G!r} Pa must be positive")
@@ -292,7 +296,7 @@ class Table:
     # -- summary -------------------------------------------------------------------------------
     def info(self) -> str:
         """Human-readable summary in the CLI's units (mm, mrad, GPa, 1:n): profiles,
-        placement, material, FASTSIM, grids and ranges (the table itself is in SI)."""
+        placement, material, creep model, FASTSIM, grids and ranges (the table itself is in SI)."""
         a = self.attrs
         pl, mat = dict(a["placement"]), dict(a["material"])
 
@@ -315,6 +319,9 @@ class Table:
             f"rail inclination {f'1:{1.0 / incl:.4g}' if incl > 0 else '0'}, "
             f"r0 {1e3 * pl['r0']:g} mm",
             f"material E {1e-9 * mat['E']:g} GPa, nu {mat['nu']:g}, G {1e-9 * mat['G']:.6g} GPa",
+            f"creep model {self.creep_model}"
+            + "".join(f", {k}={v}" for k, v in dict(a.get("exact") or {}).items())
+            + (f" (at nu {mat['nu']:g})" if self.creep_model == "exact" else ""),
             "fastsim " + ", ".join(f"{k}={v}" for k, v in dict(a["fastsim"]).items()),
             f"pose grid: {self.nslot} slots, {nvalid} contacts, {ncont} continued (pose, slot) "
             "entries",

@@ -77,7 +77,7 @@ BENCH_FIELDS: dict[str, str] = {
     "user_numba_forces": "user @njit loop: forces_point per wheel",
     "scalar_forces_call": "Table.forces, one Python call at one pose",
     "build_pose": "build: contact search + Hertz + Kalker per pose (pose_task)",
-    "build_creep_point": "build: FASTSIM per creep point (creep_task)",
+    "build_creep_point": "build: the table's creep model per creep point (creep_task)",
     "memory": "memory of the loaded table (bytes)",
 }
 
@@ -303,8 +303,7 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
     block = [np.linspace(ax[0], ax[-1], 4) for ax in (table.s, table.t, table.sigma)]
     npts = 4**3
     sec["build_creep_point"] = clock.best(
-        "build_creep_point", lambda: creep_task(0.0, *block, table.creep_scale, model.nx,
-                                                model.ny, model.scheme, model.bound),
+        "build_creep_point", lambda: creep_task(0.0, *block, table.creep_scale, model.creep),
         2, npts)
 
     ratios = {name: sec[a] / sec[b] for name, (a, b, _) in RATIOS.items()}

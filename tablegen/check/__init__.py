@@ -3,11 +3,14 @@
 
 On random samples the builder never saw (continuous uniform draws, so almost surely no grid
 node), the runtime interpolation is compared with the same contact search, Hertz, Kalker and
-FASTSIM the builder ran. The direct path is rebuilt from the table's own attributes: profiles
+creep model the builder ran. The direct path is rebuilt from the table's own attributes: profiles
 (by name, their SHA-256 must match the table's), placement, material, ``max_contacts`` and the
-FASTSIM discretisation (scheme, nx, ny). The direct FASTSIM therefore has the table's
-discretisation, and the check measures the *interpolation* error of the table only, not the
-FASTSIM discretisation error (see ``python -m tablegen.mechanics.fastsim`` for that).
+creep model (``creep_model``: FASTSIM with its discretisation scheme, bound, nx, ny, or Kalker's
+exact theory with its solver grid ``exact`` at the table's nu). The direct path therefore has
+the table's model and discretisation, and the check measures the *interpolation* error of the
+table only, not the model's discretisation error (see ``python -m tablegen.mechanics.fastsim``
+and ``python -m tablegen.mechanics.exact`` for those). An exact table's check costs the exact
+solver's ~36 ms per creep sample and per end-to-end contact (one core).
 
 Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
 
@@ -16,7 +19,10 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
    (no slip to full sliding), lateral share |uy|/(|ux| + |uy|) uniform on (0, 1), spin share
    uphi/m uniform on (-1, 1), random signs (every octant: the symmetries are checked too).
    Error: |(dfx, dfy)|, the vector norm of the tangential force error in units of mu N;
-   ``mz``: |dMz| in units of mu N sqrt(ab).
+   ``mz``: |dMz| in units of mu N sqrt(ab). A FASTSIM table is also compared with the exact
+   theory (at the table's nu, the exact solver's default grid) on the first ``exact_samples``
+   of these samples (default 300: ~11 s on one core): ``vs_exact``, what a user gives up by
+   choosing FASTSIM (FASTSIM's model error, with the table's interpolation error).
 2. ``pose`` — the pose table alone, at poses uniform over the table's (ty, roll, yaw) box.
    Contacts are matched by position (|dy_wheel| + |dy_rail| <= ``MATCH_TOL``, nearest first);
    errors of the matched ones per field (``POSE_ERROR_FIELDS``), and the counts of contacts
@@ -41,8 +47,11 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
 ``check_table`` returns (and ``--json`` writes) a dict::
 
     {"table": path, "seconds": float, "seed": int, "at_nodes": bool,
-     "direct": {"wheel", "rail", "fastsim": {scheme, nx, ny}, "max_contacts"},
-     "creep": {"force": STATS, "mz": STATS, "seconds"},
+     "direct": {"wheel", "rail", "fastsim": {scheme, bound, nx, ny}, "max_contacts",
+                "creep_model", "exact": {nx, ny} (exact tables only)},
+     "creep": {"model", "force": STATS, "mz": STATS, "seconds",
+               "vs_exact": {"force": STATS, "mz": STATS, "n_samples", "nu",
+                            "exact": {nx, ny}, "seconds"} (null for an exact table)},
      "pose": {"fields": {name: STATS + "unit"}, "n_poses", "n_direct", "n_table",
               "unmatched_direct", "unmatched_table", "poses_disagree", "seconds"},
      "end_to_end": {"force": STATS, "force_wheel": STATS, "normal": STATS, "n_poses",
@@ -76,6 +85,7 @@ from lookup import Table, open_table
 from tablegen.check.report import TARGETS, failures, report, targets, write_json
 from tablegen.check.sampling import jump_cells, jump_poses, near_jump, node_poses, uniform_poses
 from tablegen.check.sections import (
+    EXACT_SAMPLES,
     MATCH_TOL,
     POSE_ERROR_FIELDS,
     CheckError,
@@ -105,13 +115,14 @@ __all__ = [
 
 def check_table(table: Table | str | os.PathLike, samples: int = 4000, seed: int = 0,
                 end_to_end_samples: int | None = None, at_nodes: bool = False,
-                progress: bool = False) -> dict[str, Any]:
+                progress: bool = False, exact_samples: int = EXACT_SAMPLES) -> dict[str, Any]:
     """Run sections 1–4 (module docstring) and return the result dict.
 
     ``samples``: creep and pose samples; ``end_to_end_samples`` (default ``samples // 4``,
     each costs one direct contact search + FASTSIM): end-to-end poses; ``samples // 4`` extra
     pose and ``end_to_end_samples // 4`` extra end-to-end samples inside jump cells; ``seed``
-    of the random generator; ``at_nodes``: sample grid nodes (self-consistency).
+    of the random generator; ``at_nodes``: sample grid nodes (self-consistency);
+    ``exact_samples``: creep samples of a FASTSIM table also compared with the exact theory.
     """
     t0 = time.perf_counter()
     if not isinstance(table, Table):
@@ -125,7 +136,7 @@ def check_table(table: Table | str | os.PathLike, samples: int = 4000, seed: int
     rng = np.random.default_rng(seed)
     cells = jump_cells(table)
 
-    creep, worst_c, samp_c = check_creep(table, model, rng, samples, at_nodes)
+    creep, worst_c, samp_c = check_creep(table, model, rng, samples, at_nodes, exact_samples)
 
     def poses(n: int) -> tuple[np.ndarray, ...]:
         return node_poses(table, rng, n) if at_nodes else uniform_poses(table, rng, n)

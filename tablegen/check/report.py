@@ -90,21 +90,42 @@ def _e2e_lines(e: dict, title: str) -> list[str]:
     ]
 
 
+def _model(direct: dict) -> str:
+    """The direct path's creep model in words."""
+    if direct.get("creep_model") == "exact":
+        e = direct["exact"]
+        return f"exact theory {e['nx']}x{e['ny']} (extrapolated)"
+    f = direct["fastsim"]
+    return f"FASTSIM {f['scheme']} {f.get('bound', 'parabolic')} {f['nx']}x{f['ny']}"
+
+
+def _vs_exact_lines(v: dict | None) -> list[str]:
+    """The FASTSIM table against the exact theory (what choosing FASTSIM gives up)."""
+    if v is None:
+        return []
+    e = v["exact"]
+    return [f"FASTSIM table vs Kalker's exact theory (nu {v['nu']:g}, {e['nx']}x{e['ny']} "
+            f"extrapolated) on {v['n_samples']} of these samples, {v['seconds']:.1f} s: what "
+            "choosing FASTSIM gives up",
+            f"{'  |dF|/(mu N) [%]':<{_W}s}{_pct(v['force'])}",
+            f"{'  |dMz|/(mu N sqrt(ab)) [%]':<{_W}s}{_pct(v['mz'])}"]
+
+
 def report(result: dict[str, Any]) -> str:
     """Human-readable summary of a check result."""
     r = result
     d = r["direct"]
-    f = d["fastsim"]
     head = f"{'':<{_W}s}{'max':>10s} {'p99':>10s} {'median':>10s} {'n':>7s}"
     lines = [
         f"check of {r['table']} ({'grid nodes' if r['at_nodes'] else 'random off-grid samples'},"
         f" seed {r['seed']}, {r['seconds']:.1f} s)",
-        f"direct path: {d['wheel']} on {d['rail']}, FASTSIM {f['scheme']} {f['nx']}x{f['ny']} "
-        "(the table's own discretisation: the errors are interpolation errors only)",
+        f"direct path: {d['wheel']} on {d['rail']}, {_model(d)} (the table's own model and "
+        "discretisation: the errors are interpolation errors only)",
         head,
         "creep table:",
         f"{'  |dF|/(mu N) [%]':<{_W}s}{_pct(r['creep']['force'])}",
         f"{'  |dMz|/(mu N sqrt(ab)) [%]':<{_W}s}{_pct(r['creep']['mz'])}",
+        *_vs_exact_lines(r["creep"].get("vs_exact")),
         *_pose_lines(r["pose"], "pose table, away from jumps"),
         *_e2e_lines(r["end_to_end"], "end to end, away from jumps"),
         f"near contact jumps ({r['near_jumps']['jump_cells']} of {r['near_jumps']['cells']} pose "

@@ -26,13 +26,13 @@ from tablegen.check.sampling import (
 )
 from tablegen.contact.placement import Placement
 from tablegen.errors import TablegenError
+from tablegen.mechanics.creep_model import CreepModel
 from tablegen.mechanics.direct import DirectForces, Material, contact_forces, pose_contacts
-from tablegen.mechanics.fastsim import fastsim_normalised_batch
 from tablegen.profiles import Profile, load
 
-__all__ = ["MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "CheckError", "DirectModel",
+__all__ = ["EXACT_SAMPLES", "MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "CheckError", "DirectModel",
            "check_creep", "check_end_to_end", "check_pose", "direct_forces", "direct_model",
-           "stats"]
+           "stats", "vs_exact"]
 
 MATCH_TOL = 3.0e-3
 """m: largest |dy_wheel| + |dy_rail| for a table contact and a direct contact to be the same."""
@@ -54,6 +54,9 @@ POSE_ERROR_FIELDS: dict[str, tuple[str, bool]] = {
 }
 
 NWORST = 10
+EXACT_SAMPLES = 300
+"""creep samples of a FASTSIM table also compared with the exact theory (~36 ms each on one
+core: ~11 s on one core, half that on two threads)"""
 
 
 class CheckError(TablegenError, ValueError):
@@ -62,24 +65,29 @@ class CheckError(TablegenError, ValueError):
 
 @dataclass(frozen=True)
 class DirectModel:
-    """Everything the direct path needs, reconstructed from a table's attributes (SI)."""
+    """Everything the direct path needs, reconstructed from a table's attributes (SI):
+    ``creep`` is the table's creep model (FASTSIM's settings, or the exact theory's grid at
+    the table's nu)."""
 
     wheel: Profile
     rail: Profile
     placement: Placement
     material: Material
-    scheme: str
-    bound: str
-    nx: int
-    ny: int
+    creep: CreepModel
     max_contacts: int
 
+    scheme = property(lambda self: self.creep.scheme)
+    bound = property(lambda self: self.creep.bound)
+    nx = property(lambda self: self.creep.nx)
+    ny = property(lambda self: self.creep.ny)
+
     def describe(self) -> dict[str, Any]:
+        exact = self.creep.exact_settings
         return {"wheel": self.wheel.name, "rail": self.rail.name,
                 "fastsim": {"scheme": self.scheme, "bound": self.bound, "nx": self.nx,
                             "ny": self.ny},
-                "max_contacts": self.max_contacts}
-
+                "max_contacts": self.max_contacts, "creep_model": self.creep.name,
+                **({"exact": exact} if exact else {})}
 
 
 def direct_model(table: Table) -> DirectModel:
@@ -107,25 +115,21 @@ def direct_model(table: Table) -> DirectModel:
             )
         profiles[kind] = p
     mat = a["material"]
-    fs = a["fastsim"]
-    model = DirectModel(wheel=profiles["wheel"], rail=profiles["rail"],
-                        placement=Placement(**a["placement"]),
-                        material=Material(E=float(mat["E"]), nu=float(mat["nu"])),
-                        scheme=str(fs["scheme"]), bound=str(fs.get("bound", "parabolic")),
-                        nx=int(fs["nx"]), ny=int(fs["ny"]),
-                        max_contacts=int(a.get("max_contacts", table.nslot)))
-    return model
+    return DirectModel(wheel=profiles["wheel"], rail=profiles["rail"],
+                       placement=Placement(**a["placement"]),
+                       material=Material(E=float(mat["E"]), nu=float(mat["nu"])),
+                       creep=CreepModel.of_attrs(a),
+                       max_contacts=int(a.get("max_contacts", table.nslot)))
 
 
 def direct_forces(model: DirectModel, ty: float, roll: float, yaw: float, N: float, xi: float,
                   eta: float, phi: float, mu: float) -> DirectForces:
-    """The direct path at one pose with the table's FASTSIM (scheme, bound, nx, ny):
-    `tablegen.mechanics.direct.contact_forces`. Raises ValueError where there is no Hertzian
-    contact."""
+    """The direct path at one pose with the table's creep model (FASTSIM with its scheme,
+    bound, nx, ny, or the exact theory with its grid): `tablegen.mechanics.direct.
+    contact_forces`. Raises ValueError where there is no Hertzian contact."""
     return contact_forces(model.wheel, model.rail, ty, roll, yaw, N, xi, eta, phi, mu,
-                          model.placement, model.material, nx=model.nx, ny=model.ny,
-                          scheme=model.scheme, max_contacts=model.max_contacts,
-                          bound=model.bound)
+                          model.placement, model.material, max_contacts=model.max_contacts,
+                          creep=model.creep)
 
 
 def stats(err: np.ndarray) -> dict[str, float | int | None]:
@@ -139,13 +143,17 @@ def stats(err: np.ndarray) -> dict[str, float | int | None]:
 
 
 def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: int,
-                at_nodes: bool = False) -> tuple[dict, list[dict], dict]:
-    """Section 1: creep table vs direct normalised FASTSIM. Returns (summary, worst, samples).
+                at_nodes: bool = False, exact_samples: int = EXACT_SAMPLES
+                ) -> tuple[dict, list[dict], dict]:
+    """Section 1: creep table vs the direct normalised forces of the table's own creep model
+    (`DirectModel.creep`). Returns (summary, worst, samples).
 
     Random samples: a/b log-uniform over the table's range; the creepage magnitude mapped as
     s = m/(m + c) uniform on (0, 1) (no slip to full sliding), the lateral share t uniform on
     (0, 1), the spin share sigma uniform on (-1, 1), random signs (every octant, so the
-    symmetries are checked too).
+    symmetries are checked too). A FASTSIM table is also compared with the exact theory (at the
+    table's nu, the exact solver's default grid) on the first ``exact_samples`` samples:
+    ``summary["vs_exact"]`` (:func:`vs_exact`; None for an exact table).
     """
     t0 = time.perf_counter()
     c = table.creep_scale
@@ -158,8 +166,7 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
                                   rng.uniform(-1.0, 1.0, n), np.exp(lab), c, rng)
     ab = np.exp(lab)
     got = table.creep(ab, ux, uy, uphi, outside="clamp")
-    fx, fy, mz = fastsim_normalised_batch(ux, uy, uphi, ab, model.nx, model.ny, model.scheme,
-                                          model.bound)
+    fx, fy, mz = model.creep.normalised(ux, uy, uphi, ab)
     ef = np.hypot(got.fx - fx, got.fy - fy)
     em = np.abs(got.mz - mz)
     m = np.abs(ux) + np.abs(uy) + np.abs(uphi)
@@ -174,8 +181,27 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
              for k in order]
     samples = {"a_over_b": ab.tolist(), "s": s_map.tolist(), "sigma": sigma.tolist(),
                "error": ef.tolist(), "mz_error": em.tolist()}
-    summary = {"force": stats(ef), "mz": stats(em), "seconds": time.perf_counter() - t0}
+    summary = {"model": model.creep.name, "force": stats(ef), "mz": stats(em),
+               "seconds": time.perf_counter() - t0}
+    k = min(n, exact_samples)
+    summary["vs_exact"] = (vs_exact(got.fx[:k], got.fy[:k], got.mz[:k], ux[:k], uy[:k],
+                                    uphi[:k], ab[:k], model.material.nu)
+                           if model.creep.name == "fastsim" and k > 0 else None)
     return summary, worst, samples
+
+
+def vs_exact(fx: np.ndarray, fy: np.ndarray, mz: np.ndarray, ux: np.ndarray, uy: np.ndarray,
+             uphi: np.ndarray, ab: np.ndarray, nu: float) -> dict:
+    """A FASTSIM table's normalised forces ``fx, fy, mz`` at reduced creepages ``ux, uy,
+    uphi`` and ``ab`` against Kalker's exact theory at ``nu`` (the solver's default grid): what
+    a user gives up by choosing FASTSIM. {"force": STATS of |dF|/(mu N), "mz": STATS of
+    |dMz|/(mu N sqrt(ab)), "n_samples", "nu", "exact": solver grid, "seconds"}."""
+    t0 = time.perf_counter()
+    exact = CreepModel("exact", nu=nu)
+    ex, ey, em = exact.normalised(ux, uy, uphi, ab)
+    return {"force": stats(np.hypot(fx - ex, fy - ey)), "mz": stats(np.abs(mz - em)),
+            "n_samples": int(ux.size), "nu": float(nu), "exact": exact.exact_settings,
+            "seconds": time.perf_counter() - t0}
 
 
 def _match(dw: np.ndarray, dr: np.ndarray, tw: np.ndarray, tr: np.ndarray) -> list[tuple[int, int]]:

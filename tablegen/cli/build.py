@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -13,6 +14,8 @@ from tablegen.table.grid import (
     DEFAULT_POSE,
     QUICK_CREEP,
     QUICK_POSE,
+    CreepGrid,
+    GridError,
     PoseGrid,
     parse_range,
 )
@@ -56,6 +59,21 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
                      inclination=parse_inclination(inclination), r0=r0 * MM)
 
 
+def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
+    """``N_ABxN_SxN_TxN_SIGMA`` (node counts, e.g. ``11x21x11x21``) → ``base`` with these
+    counts (its a/b range and creep scale kept)."""
+    parts = text.lower().split("x")
+    try:
+        n_ab, n_s, n_t, n_sigma = (int(p) for p in parts)
+    except ValueError:
+        raise GridError(f"--creep-grid: expected N_ABxN_SxN_TxN_SIGMA node counts, e.g. "
+                        f"11x21x11x21, got {text!r}") from None
+    try:
+        return dataclasses.replace(base, n_ab=n_ab, n_s=n_s, n_t=n_t, n_sigma=n_sigma)
+    except GridError as exc:
+        raise GridError(f"--creep-grid {text!r}: {exc}") from None
+
+
 def _quick_help() -> str:
     """--quick's help, from the quick grids themselves."""
     def ax(a, scale: float, unit: str) -> str:
@@ -89,6 +107,21 @@ def _quick_help() -> str:
               help="FASTSIM elements along the rolling direction (of the creep table)")
 @click.option("--fastsim-ny", type=click.IntRange(2, 100_000), default=64, show_default=True,
               help="FASTSIM strips across the rolling direction")
+@click.option("--creep-model", type=click.Choice(["fastsim", "exact"]), default="fastsim",
+              show_default=True,
+              help="theory of the creep table: FASTSIM, or Kalker's exact theory (CONTACT's; "
+                   "about 36 ms per creep point and core, hours for the default creep grid: "
+                   "see the estimate the build prints first)")
+@click.option("--creep-grid", default=None,
+              help="creep-table node counts N_ABxN_SxN_TxN_SIGMA (N_SIGMA odd) [default: "
+                   f"{DEFAULT_CREEP.n_ab}x{DEFAULT_CREEP.n_s}x{DEFAULT_CREEP.n_t}x"
+                   f"{DEFAULT_CREEP.n_sigma}, with --quick {QUICK_CREEP.n_ab}x{QUICK_CREEP.n_s}x"
+                   f"{QUICK_CREEP.n_t}x{QUICK_CREEP.n_sigma}]")
+@click.option("--exact-nx", type=click.IntRange(4, 512), default=40, show_default=True,
+              help="exact solver elements along the rolling direction (even; extrapolated "
+                   "with the halved grid; cost ~ (nx ny)^2)")
+@click.option("--exact-ny", type=click.IntRange(4, 512), default=40, show_default=True,
+              help="exact solver elements across the rolling direction (even)")
 @click.option("--max-contacts", type=click.IntRange(1, 16), default=4, show_default=True,
               help="contact candidates the search keeps per pose")
 @click.option("--workers", type=click.IntRange(1, 512), default=None,
@@ -102,8 +135,8 @@ def _quick_help() -> str:
 @click.option("--quick", is_flag=True, help=_quick_help())
 @click.option("--no-progress", is_flag=True, help="no progress bar")
 def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge, flange_back, r0,
-                  young, poisson, fastsim_nx, fastsim_ny, max_contacts, workers, scheduler,
-                  resume, force, quick, no_progress):
+                  young, poisson, fastsim_nx, fastsim_ny, creep_model, creep_grid, exact_nx,
+                  exact_ny, max_contacts, workers, scheduler, resume, force, quick, no_progress):
     """Build the contact table of WHEEL on RAIL (profile names or files).
 
     Lengths are in mm, angles in mrad and E in GPa on the command line; the table is in SI.
@@ -119,6 +152,13 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
         roll=parse_range(roll, "roll", MRAD) if roll else base.roll,
         yaw=parse_range(yaw, "yaw", MRAD) if yaw else base.yaw,
     )
+    creep = QUICK_CREEP if quick else DEFAULT_CREEP
+    if creep_grid:
+        creep = parse_creep_grid(creep_grid, creep)
+    if creep_model == "exact" and (exact_nx % 2 or exact_ny % 2):
+        raise click.BadParameter(f"{exact_nx} x {exact_ny}: the exact solver halves its grid "
+                                 "(extrapolation), both must be even",
+                                 param_hint="--exact-nx/--exact-ny")
     w = load(wheel, kind="wheel")
     r = load(rail, kind="rail")
     placement = make_placement(inclination, gauge, flange_back, r0)
@@ -131,9 +171,9 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
         from tablegen.table.build import BuildConfig
 
         return BuildConfig(wheel=w, rail=r, pose=pose, placement=placement,
-                           creep=QUICK_CREEP if quick else DEFAULT_CREEP,
-                           material=Material(E=young * GPA, nu=poisson), nx=fastsim_nx,
-                           ny=fastsim_ny, max_contacts=max_contacts)
+                           creep=creep, material=Material(E=young * GPA, nu=poisson),
+                           nx=fastsim_nx, ny=fastsim_ny, max_contacts=max_contacts,
+                           creep_model=creep_model, exact_nx=exact_nx, exact_ny=exact_ny)
 
     try:
         check_output(Path(out), resume, force)
@@ -149,5 +189,5 @@ def build_command(wheel, rail, out, fmt_name, ty, roll, yaw, inclination, gauge,
 
     summary = build(configuration(), out, fmt_name=fmt_name,
                     workers=workers or os.cpu_count() or 1, scheduler=scheduler, resume=resume,
-                    force=force, progress=not no_progress)
+                    force=force, progress=not no_progress, log=click.echo)
     click.echo(summary.text())

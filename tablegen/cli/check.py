@@ -49,6 +49,10 @@ EXIT_GATE_FAILED = 3
               help="random end-to-end samples, each one direct search + FASTSIM "
                    "[default: samples/4]")
 @click.option("--seed", type=int, default=0, show_default=True, help="random seed")
+@click.option("--exact-samples", type=click.IntRange(0, 1_000_000), default=300,
+              show_default=True,
+              help="creep samples of a FASTSIM table also compared with Kalker's exact theory "
+                   "(~36 ms each and core; 0: none)")
 @click.option("--at-nodes", is_flag=True,
               help="sample grid nodes instead (self-consistency of the build: pose errors 0)")
 @click.option("--json", "json_path", type=SafePath(path_type=Path), default=None,
@@ -60,12 +64,14 @@ EXIT_GATE_FAILED = 3
               help="gate [% of mu N]: exit 3 if the creep max or the end-to-end p99 away from "
                    "jumps exceeds it")
 @click.option("--no-progress", is_flag=True, help="no progress bar")
-def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path, plot_dir,
-                  max_error, no_progress):
-    """Accuracy of TABLE: table path (lookup) vs direct search + Hertz + Kalker + FASTSIM.
+def check_command(table, samples, end_to_end_samples, seed, exact_samples, at_nodes, json_path,
+                  plot_dir, max_error, no_progress):
+    """Accuracy of TABLE: table path (lookup) vs direct search + Hertz + Kalker + the table's
+    creep model (FASTSIM or the exact theory).
 
-    Errors are in % of mu N (creep forces), mm / mrad (geometry). The direct FASTSIM runs at
-    the table's own discretisation, so the numbers are interpolation errors of the table.
+    Errors are in % of mu N (creep forces), mm / mrad (geometry). The direct creep model runs
+    at the table's own discretisation, so the numbers are interpolation errors of the table; a
+    FASTSIM table's creep section also reports its deviation from the exact theory.
 
     Exit code: 0 measured (and within --max-error), 3 measured and over --max-error, 1 an
     error (e.g. a table that cannot be opened), 2 a wrong command line.
@@ -76,7 +82,8 @@ def check_command(table, samples, end_to_end_samples, seed, at_nodes, json_path,
 
     t = _open(table)
     result = check_table(t, samples=samples, seed=seed, end_to_end_samples=end_to_end_samples,
-                         at_nodes=at_nodes, progress=not no_progress)
+                         at_nodes=at_nodes, progress=not no_progress,
+                         exact_samples=exact_samples)
     click.echo(report(result))
     if json_path is not None:
         write_json(result, json_path)

@@ -16,7 +16,8 @@ import numpy as np
 from lookup.physics import share_load
 from tablegen.contact.placement import Placement
 from tablegen.contact.search import MIN_DEPTH, search_batch
-from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim
+from tablegen.mechanics.creep_model import CreepModel
+from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY
 from tablegen.mechanics.hertz import E_STEEL, NU_STEEL, SIGMA_MAX, hertz, hertz_constants
 from tablegen.mechanics.kalker import creep_coefficients
 from tablegen.profiles import Profile
@@ -129,11 +130,12 @@ def contact_forces(wheel: Profile, rail: Profile, ty: float, roll: float, yaw: f
                    N: float, xi, eta, phi, mu: float, placement: Placement | None = None,
                    material: Material | None = None, nx: int = TABLE_NX, ny: int = TABLE_NY,
                    scheme: str = "midpoint", max_contacts: int = 4,
-                   bound: str = "parabolic") -> DirectForces:
+                   bound: str = "parabolic", creep: CreepModel | None = None) -> DirectForces:
     """Direct path at one pose: search, share the total normal load ``N`` (N) among the
     candidates (multi-Hertz: N_k = k_k (δ − gap_k)^1.5), Hertz at each N_k (exact solve, not the
     table's per-unit-load scaling), Kalker, FASTSIM (``nx`` × ``ny``, ``scheme``, traction
-    ``bound`` as in `tablegen.mechanics.fastsim.fastsim`).
+    ``bound`` as in `tablegen.mechanics.fastsim.fastsim`), or the tangential forces of
+    ``creep`` (a `CreepModel`: FASTSIM with its settings, or the exact theory) instead.
 
     ``xi``, ``eta`` (-), ``phi`` (1/m): creepages of each contact in its contact frame (scalars
     apply to every contact, or arrays over the candidates in wheel order); ``mu`` friction.
@@ -154,9 +156,9 @@ def contact_forces(wheel: Profile, rail: Profile, ty: float, roll: float, yaw: f
     on = Nk > 0
     h = hertz(p["A"][0][on], p["B"][0][on], Nk[on], material.E, material.nu)
     a, b = h.a, h.b
-    Fx, Fy, Mz = fastsim(a, b, xi[on], eta[on], phi[on], Nk[on], mu, material.G,
-                         p["c11"][0][on], p["c22"][0][on], p["c23"][0][on], nx=nx, ny=ny,
-                         scheme=scheme, bound=bound)
+    creep = creep or CreepModel(scheme=scheme, bound=bound, nx=nx, ny=ny, nu=material.nu)
+    Fx, Fy, Mz = creep.forces(a, b, xi[on], eta[on], phi[on], Nk[on], mu, material.G,
+                              p["c11"][0][on], p["c22"][0][on], p["c23"][0][on])
     return DirectForces(Fx=Fx, Fy=Fy, Mz=Mz, N=Nk[on], a=a, b=b, p0=h.p0,
                         gamma=p["gamma"][0][on], y_wheel=p["y_wheel"][0][on],
                         y_rail=p["y_rail"][0][on], gap=p["gap"][0][on], approach=float(delta))

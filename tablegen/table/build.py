@@ -27,8 +27,10 @@ from lookup.similarity import creep_from_coordinates
 from tablegen.contact.placement import Placement
 from tablegen.contact.search import PairGeometry
 from tablegen.extras import require
+from tablegen.mechanics.creep_model import CreepModel
 from tablegen.mechanics.direct import Material, pose_contacts
-from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim_normalised_batch
+from tablegen.mechanics.exact import DEFAULT_N
+from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY
 from tablegen.mechanics.kalker import coefficient_table
 from tablegen.profiles import Profile
 from tablegen.table.grid import CreepGrid, GridError, PoseGrid
@@ -62,7 +64,9 @@ SIGN_CONVENTION = (
 
 @dataclass(frozen=True)
 class BuildConfig:
-    """Everything a table depends on. SI units."""
+    """Everything a table depends on. SI units. ``creep_model`` fills the creep table
+    (`tablegen.mechanics.creep_model`): "fastsim" (``scheme``, ``bound``, ``nx``, ``ny``) or
+    "exact" (Kalker's exact theory on ``exact_nx x exact_ny`` elements at ``material.nu``)."""
 
     wheel: Profile
     rail: Profile
@@ -76,10 +80,24 @@ class BuildConfig:
     ny: int = TABLE_NY
     max_contacts: int = 4
     wheelset_y_step: float = 0.1e-3
+    creep_model: str = "fastsim"
+    exact_nx: int = DEFAULT_N
+    exact_ny: int = DEFAULT_N
+
+    def __post_init__(self) -> None:
+        self.creep_theory()  # refuses an unknown model or an exact grid it cannot solve
+
+    def creep_theory(self) -> CreepModel:
+        """The model and settings that compute the creep table's nodes."""
+        return CreepModel(self.creep_model, self.scheme, self.bound, self.nx, self.ny,
+                          self.material.nu, self.exact_nx, self.exact_ny)
 
     def describe(self) -> dict:
-        """JSON-able description (also the identity a resumed build must match)."""
+        """JSON-able description (also the identity a resumed build must match): the root
+        attributes ``creep_model`` and, for an exact table, ``exact`` (its solver grid) among
+        them."""
         pose = self.pose
+        exact = self.creep_theory().exact_settings
         return {
             "wheel": self.wheel.name,
             "rail": self.rail.name,
@@ -94,6 +112,8 @@ class BuildConfig:
             },
             "fastsim": {"scheme": self.scheme, "bound": self.bound, "nx": self.nx, "ny": self.ny},
             "max_contacts": self.max_contacts,
+            "creep_model": self.creep_model,
+            **({"exact": exact} if exact else {}),
         }
 
     def identity(self) -> str:
@@ -129,14 +149,15 @@ class BuildSummary:
 
 
 def creep_task(log_ab: float, s: np.ndarray, t: np.ndarray, sigma: np.ndarray, scale: float,
-               nx: int, ny: int, scheme: str, bound: str) -> np.ndarray:
-    """Normalised FASTSIM on the (s, t, sigma) block at one ellipse ratio: (ns, nt, nsigma, 3)."""
+               model: CreepModel) -> np.ndarray:
+    """The normalised forces of ``model`` on the (s, t, sigma) block at one ellipse ratio:
+    (ns, nt, nsigma, 3). One thread: the tasks run in parallel."""
     gs, gt, gg = np.meshgrid(s, t, sigma, indexing="ij")
     ab = float(np.exp(log_ab))
     u = np.array([creep_from_coordinates(float(a), float(b), float(c), ab, scale)
                   for a, b, c in zip(gs.ravel(), gt.ravel(), gg.ravel(), strict=True)])
     ab = np.full(u.shape[0], ab)
-    fx, fy, mz = fastsim_normalised_batch(u[:, 0], u[:, 1], u[:, 2], ab, nx, ny, scheme, bound)
+    fx, fy, mz = model.normalised(u[:, 0], u[:, 1], u[:, 2], ab, threads=1)
     return np.stack([fx, fy, mz], axis=-1).reshape(gs.shape + (3,))
 
 
@@ -237,14 +258,16 @@ def _check_resources(config: BuildConfig, out: Path) -> None:
 
 def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str | None = None,
           workers: int = 1, scheduler: str | object | None = None, resume: bool = False,
-          force: bool = False, progress: bool = True) -> BuildSummary:
+          force: bool = False, progress: bool = True,
+          log: Callable[[str], None] | None = None) -> BuildSummary:
     """Build the table of ``config`` into ``out``.
 
     ``fmt_name`` "zarr" or "hdf5", None: the one ``out``'s suffix names (.zarr, .h5, .hdf5;
     `tablegen.table.output.output_format`, which refuses a mismatch). ``workers`` local
     processes (1 = serial), or ``scheduler`` (a dask.distributed address or Client). ``resume``
     continues an interrupted build of the same configuration; ``force`` replaces an existing
-    table. Returns a :class:`BuildSummary`.
+    table. ``log`` receives the creep phase's estimate (`creep_plan`) before it starts, where
+    creep points are left to compute. Returns a :class:`BuildSummary`.
     """
     if config.pose is None:
         raise GridError("BuildConfig.pose is required")
@@ -260,7 +283,7 @@ def build(config: BuildConfig, out: str | os.PathLike, fmt_name: str | None = No
         with OutputLock(out):  # the whole life of the build: no other build mixes its results
             check_output(out, resume, force, config.describe())  # as it is now, under the lock
             return _build_locked(config, out, work, ident, fmt_name, workers,
-                                 client or scheduler, resume, force, progress, t0)
+                                 client or scheduler, resume, force, progress, log, t0)
     finally:
         if client is not None:
             client.close()
@@ -286,7 +309,7 @@ def _connect(address: str):
 
 def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_name: str,
                   workers: int, scheduler, resume: bool, force: bool, progress: bool,
-                  t0: float) -> BuildSummary:
+                  log: Callable[[str], None] | None, t0: float) -> BuildSummary:
     if not resume:
         shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True, exist_ok=True)
@@ -319,6 +342,9 @@ def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_na
     cache = creep_cache_path(config, out.parent)
     _restore_creep(cache, config, work)
     todo = [t for t in tasks if not (work / f"{t[0]}.npz").exists()]
+    creep_left = sum(t[0].startswith("creep_") for t in todo)
+    if creep_left and log is not None:
+        log(creep_plan(config, creep_left, workers, scheduler is not None))
     from tqdm.auto import tqdm
 
     cost = _task_costs(config)
@@ -343,19 +369,30 @@ def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_na
 def creep_cache_path(config: BuildConfig, folder: Path) -> Path:
     """Where the creep table of ``config`` is cached (``folder/.creep-cache/<key>.npz``).
 
-    The creep table depends on neither the profiles nor the material, so tables of other
-    profile pairs reuse it. The key hashes the creep grid, the FASTSIM scheme, bound and
+    A FASTSIM creep table depends on neither the profiles nor the material, so tables of other
+    profile pairs reuse it: its key hashes the creep grid, the FASTSIM scheme, bound and
     discretisation, and the source of the code that computes it (a changed FASTSIM or
-    coordinate map is never served from an old cache).
+    coordinate map is never served from an old cache). An exact one depends on Poisson's ratio
+    too: its key hashes the model, the creep grid, nu, the solver grid and the source of the
+    exact solver, of Kalker's coefficients (its reduced creepages' conversion) and of the
+    coordinate map.
     """
-    h = hashlib.sha256(json.dumps({"grid": asdict(config.creep), "scheme": config.scheme,
-                                   "bound": config.bound, "nx": config.nx, "ny": config.ny},
-                                  sort_keys=True).encode())
     from lookup import similarity
-    from tablegen.mechanics import fastsim
+    from tablegen.mechanics import exact, fastsim, kalker
 
-    for module in (fastsim, similarity):
-        h.update(Path(module.__file__).read_bytes())
+    theory = config.creep_theory()
+    if theory.name == "exact":
+        key = {"model": "exact", "grid": asdict(config.creep), "nu": config.material.nu,
+               "nx": theory.exact_nx, "ny": theory.exact_ny}
+        sources = [Path(m.__file__) for m in (exact, kalker, similarity)]
+        sources.append(Path(kalker.__file__).parents[1] / "data" / "kalker_cij.csv")
+    else:  # the key of every FASTSIM cache before the exact model: they stay valid
+        key = {"grid": asdict(config.creep), "scheme": config.scheme, "bound": config.bound,
+               "nx": config.nx, "ny": config.ny}
+        sources = [Path(m.__file__) for m in (fastsim, similarity)]
+    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode())
+    for path in sources:
+        h.update(path.read_bytes())
     return folder / ".creep-cache" / f"{h.hexdigest()[:16]}.npz"
 
 
@@ -389,8 +426,8 @@ def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:
     tasks: list[tuple[str, Callable, tuple]] = []
     for i, lab in enumerate(ax["log_ab"]):
         tasks.append((f"creep_{i:04d}", creep_task,
-                      (float(lab), ax["s"], ax["t"], ax["sigma"], config.creep.scale, config.nx,
-                       config.ny, config.scheme, config.bound)))
+                      (float(lab), ax["s"], ax["t"], ax["sigma"], config.creep.scale,
+                       config.creep_theory())))
     for j, r in enumerate(roll):
         for k, w in enumerate(yaw):
             tasks.append((f"pose_{j:04d}_{k:04d}", pose_task,
@@ -404,10 +441,11 @@ def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:
 
 def _task_costs(config: BuildConfig) -> dict[str, float]:
     """Rough single-core cost of each task (s), so that the progress bar's ETA is meaningful:
-    FASTSIM ≈ 7e-9 s per element and creep point, the search ≈ 1.1 ms per pose, the wheelset
+    the creep model's `CreepModel.seconds_per_point` per creep point (FASTSIM ≈ 7e-9 s per
+    element, exact ≈ 36 ms at its default grid), the search ≈ 1.1 ms per pose, the wheelset
     functions ≈ 30 ms per y (measured on the 2-core development machine)."""
     creep = config.creep
-    per_ab = creep.n_s * creep.n_t * creep.n_sigma * config.nx * config.ny * 7e-9
+    per_ab = creep.n_s * creep.n_t * creep.n_sigma * config.creep_theory().seconds_per_point()
     nty = config.pose.shape[0]
     cost = {f"creep_{i:04d}": per_ab for i in range(creep.n_ab)}
     for j in range(config.pose.shape[1]):
@@ -415,6 +453,43 @@ def _task_costs(config: BuildConfig) -> dict[str, float]:
             cost[f"pose_{j:04d}_{k:04d}"] = nty * 1.1e-3
     cost["wheelset"] = _wheelset_y(config).size * 0.03
     return cost
+
+
+LONG_CREEP_PHASE = 600.0
+"""s: a creep phase estimated longer than this is announced with ways to shorten it"""
+
+
+def creep_plan(config: BuildConfig, tasks: int, workers: int, cluster: bool) -> str:
+    """The creep phase's estimate, said before it starts: ``tasks`` creep tasks (one a/b each)
+    left to compute with ``config``'s model on ``workers`` local processes (or a dask
+    cluster); past `LONG_CREEP_PHASE` with the options that shorten it."""
+    theory = config.creep_theory()
+    c = config.creep
+    points = tasks * c.n_s * c.n_t * c.n_sigma
+    one_core = points * theory.seconds_per_point()
+    rounds = -(-tasks // max(1, workers))  # equal tasks: the slowest worker runs this many
+    where = ("on the dask cluster: one core's time over its cores" if cluster else
+             f"≈ {_duration(one_core * rounds / tasks)} on {workers} local worker"
+             + ("s" if workers > 1 else ""))
+    text = (f"creep phase: {points} points of the {theory.name} model at ≈ "
+            f"{theory.seconds_per_point() * 1e3:.3g} ms per point and core: "
+            f"{_duration(one_core)} on one core, {where}")
+    if one_core > LONG_CREEP_PHASE:
+        text += (f"\n  the creep grid ({c.n_ab} a/b x {c.n_s} s x {c.n_t} t x {c.n_sigma} "
+                 "sigma nodes) sets this time: a coarser --creep-grid N_ABxN_SxN_TxN_SIGMA "
+                 "(e.g. 11x21x11x21) costs in proportion to its nodes, --scheduler spreads it "
+                 "over a dask cluster; the result is cached (.creep-cache beside the table) "
+                 "for every later table of this creep grid"
+                 + (" and nu" if theory.name == "exact" else ""))
+    return text
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def _wheelset_y(config: BuildConfig) -> np.ndarray:
