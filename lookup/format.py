@@ -178,7 +178,8 @@ CREEP_COMPONENTS: tuple[str, ...] = ("fx", "fy", "mz")
 CREEP_COMPONENT = ArraySpec(("component",), "1", "component of creep/F: fx = Fx/(mu N), "
                             "fy = Fy/(mu N), mz = Mz/(mu N sqrt(ab))", "str")
 CREEP_F = ArraySpec(
-    CREEP_DIMS, "1", "normalised FASTSIM forces (Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))"
+    CREEP_DIMS, "1", "normalised creep forces (Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab))) of the "
+    "root attribute creep_model"
 )
 #: Stored quarter domain of the creep table (docs/FORMAT.md §creep).
 CREEP_DOMAIN: dict[str, tuple[float, float]] = {
@@ -342,7 +343,7 @@ def config_identity(description: Mapping[str, Any]) -> str:
 
 def identity_of_attrs(attrs: Mapping[str, Any]) -> str:
     """`config_identity` recomputed from a table's root attributes."""
-    d = {k: attrs.get(k) for k in IDENTITY_ATTRS}
+    d = {k: attrs.get(k, IDENTITY_DEFAULTS.get(k)) for k in IDENTITY_ATTRS}
     if isinstance(d["grids"], Mapping):
         d["grids"] = {k: v for k, v in d["grids"].items() if k != "nslots"}
     return config_identity(d)

@@ -30,6 +30,9 @@ __all__ = [
     "theory_sweeps",
 ]
 
+#: The creep models' names in figures (a table's ``creep_model``).
+_MODEL_NAMES = {"fastsim": "FASTSIM", "exact": "exact theory"}
+
 
 def _save(fig: Figure, path: str | os.PathLike) -> None:
     FigureCanvasAgg(fig)
@@ -233,7 +236,7 @@ def plot_creep_saturation(table, path: str | os.PathLike, reference: dict | None
         a.grid(alpha=0.3)
         a.legend(fontsize=8, loc="lower right")
     ax.set_ylabel("longitudinal creep force −Fx / (μ N) (-)")
-    head = "FASTSIM creep table (uφ = φ a b / (L3 μ p0))"
+    head = (f"{_MODEL_NAMES[table.creep_model]} creep table (uφ = φ a b / (L3 μ p0))")
     if reference:
         head += f"; {reference['label']}: ux = 1 ⇔ ξ = {1e3 * reference['xi_per_ux']:.3g} ‰"
     fig.suptitle(head, fontsize=10)
@@ -243,13 +246,14 @@ def plot_creep_saturation(table, path: str | os.PathLike, reference: dict | None
 
 def creep_curves(table, model, N: float = 80e3, mu: float = 0.3, n: int = 41) -> dict | None:
     """Creep curves of the table's centred tread contact (load ``N`` in N, friction ``mu``)
-    through the table and through the direct FASTSIM of ``model`` (`tablegen.check.DirectModel`,
-    the table's own scheme, bound and discretisation): four sweeps from no slip to saturation,
+    through the table and through the direct creep model of ``model``
+    (`tablegen.check.DirectModel`: the table's own model, FASTSIM with its scheme, bound and
+    discretisation or the exact theory with its grid): four sweeps from no slip to saturation,
     pure xi (-), pure eta (-), pure phi (1/m) and phi again for Mz. Returns
-    ``{"contact": {...}, "sweeps": {name: (x, table (n, 3), direct (n, 3))}}`` with Fx, Fy (N),
-    Mz (N m) columns, or None where the table has no contact at the centred pose."""
+    ``{"contact": {...}, "model": name, "sweeps": {name: (x, table (n, 3), direct (n, 3))}}``
+    with Fx, Fy (N), Mz (N m) columns, or None where the table has no contact at the centred
+    pose."""
     from lookup.similarity import hertz_reduced_creepages
-    from tablegen.mechanics.fastsim import fastsim
 
     centred = _centred_contact(table, N)
     if centred is None:
@@ -266,16 +270,16 @@ def creep_curves(table, model, N: float = 80e3, mu: float = 0.3, n: int = 41) ->
         f = table.creep(np.full(n, a / b), u[:, 0], u[:, 1], u[:, 2], outside="clamp")
         scale = mu * N
         tab = np.column_stack([f.fx * scale, f.fy * scale, f.mz * scale * np.sqrt(a * b)])
-        d = fastsim(a, b, xi, eta, phi, N, mu, table.G, *cij, nx=model.nx, ny=model.ny,
-                    scheme=model.scheme, bound=model.bound)
+        d = model.creep.forces(a, b, xi, eta, phi, N, mu, table.G, *cij)
         out[name] = ({"Fx(xi)": xi, "Fy(eta)": eta}.get(name, phi), tab, np.column_stack(d))
-    return {"contact": {"a": a, "b": b, "N": N, "mu": mu, "c": cij}, "sweeps": out}
+    return {"contact": {"a": a, "b": b, "N": N, "mu": mu, "c": cij}, "model": model.creep.name,
+            "sweeps": out}
 
 
 def plot_creep_curves(curves: dict, path: str | os.PathLike, title: str | None = None) -> Figure:
     """Creep curves as engineers read them (`creep_curves`): −Fx over ξ (‰), −Fy over η (‰),
-    −Fy and Mz over the spin φ (1/m); the table as lines, the direct FASTSIM as markers, μN
-    dotted. Returns the saved figure."""
+    −Fy and Mz over the spin φ (1/m); the table as lines, the direct path of its creep model as
+    markers, μN dotted. Returns the saved figure."""
     c = curves["contact"]
     muN = c["mu"] * c["N"]
     fig = Figure(figsize=(12.0, 3.9))
@@ -289,7 +293,7 @@ def plot_creep_curves(curves: dict, path: str | os.PathLike, title: str | None =
         ax.plot(kx * x, ky * tab[:, col], color="C0", lw=1.5, label="table (lookup)",
                 gid="table")
         ax.plot(kx * x, ky * direct[:, col], "o", color="C3", ms=3, mfc="none",
-                label="direct FASTSIM", gid="direct")
+                label=f"direct {_MODEL_NAMES[curves.get('model', 'fastsim')]}", gid="direct")
         if col < 2:
             ax.axhline(1e-3 * muN, color="0.5", ls=":", lw=0.8)
         ax.set_xlabel(xl)
@@ -400,7 +404,8 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
     fig.colorbar(sc, ax=ax, label="|ΔF| / (μ N) (%)")
     ax.set_xlabel("creepage magnitude s = m / (m + c), m = |ux| + |uy| + |uφ| (-)")
     ax.set_ylabel("spin share uφ / m (-)")
-    ax.set_title("creep table vs direct FASTSIM", fontsize=9)
+    model = _MODEL_NAMES[result["direct"].get("creep_model", "fastsim")]
+    ax.set_title(f"creep table vs direct {model}", fontsize=9)
     bx.semilogx(c["a_over_b"], np.maximum(err, 1e-6), ".", ms=3, color="C0")
     bx.set_yscale("log")
     bx.axhline(100 * 0.005, color="C3", ls="--", lw=0.8, label="0.5 % (max target)")
@@ -426,7 +431,7 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
     ax.axhline(100 * 0.005, color="k", ls="--", lw=0.8, label="0.5 % (p99 target)")
     ax.set_xlabel("wheelset lateral shift ty (mm)")
     ax.set_ylabel("per-contact error |ΔF| / (μ Nₖ) (%)")
-    ax.set_title(f"{result['table']}: end-to-end error, table vs direct search + Hertz + FASTSIM",
+    ax.set_title(f"{result['table']}: end-to-end error, table vs direct search + Hertz + {model}",
                  fontsize=9)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
@@ -515,7 +520,7 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     """All figures of a table into ``out_dir``: contact angle function with the jumps
     (Fig. 4.17, from the table's profiles and placement), Δr and conicity (the table's
     wheelset group), contact points on the profiles, creep saturation, creep curves of the
-    centred tread contact against the direct FASTSIM, quasi-static sweeps through the contact
+    centred tread contact against the direct creep model, quasi-static sweeps through the contact
     jumps against the direct path. Returns the paths."""
     from pathlib import Path
 

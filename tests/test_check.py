@@ -186,6 +186,6 @@ def test_a_table_of_the_elliptic_traction_bound_is_checked_with_that_bound(tmp_p
     assert r["end_to_end"]["force"]["n"] > 0 and r["end_to_end"]["no_direct_contact"] == 0
     args = (-3 * MM, 0.0, 0.0, 80e3, 2e-3, 1e-3, 0.5, 0.3)  # ty, roll, yaw, N, xi, eta, phi, mu
     elliptic = direct_forces(model, *args)
-    parabolic = direct_forces(replace(model, bound="parabolic"), *args)
+    parabolic = direct_forces(replace(model, creep=replace(model.creep, bound="parabolic")), *args)
     np.testing.assert_array_equal(elliptic.N, parabolic.N)
     assert not np.allclose(elliptic.Fx, parabolic.Fx, rtol=1e-3)

@@ -101,12 +101,13 @@ class CreepModel:
         """``(Fx, Fy, Mz)`` (N, N, N m) of contacts with semi-axes ``a, b`` (m), creepages
         ``xi, eta`` (-), ``phi`` (1/m), loads ``N`` (N), friction ``mu``, shear modulus ``G``
         (Pa) and Kalker's ``c11, c22, c23`` (FASTSIM's flexibilities; the exact theory takes
-        ``nu`` instead): `tablegen.mechanics.fastsim.fastsim` or
+        ``nu`` instead), arrays broadcast: `tablegen.mechanics.fastsim.fastsim` or
         `tablegen.mechanics.exact.exact` per contact."""
         if self.name == "exact":
-            F = np.array([exact(*v, mu, G, self.nu, self.exact_nx, self.exact_ny)
-                          for v in zip(a, b, xi, eta, phi, N, strict=True)]).reshape(-1, 3)
-            return F[:, 0], F[:, 1], F[:, 2]
+            v = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, xi, eta, phi, N)))
+            F = np.array([exact(*p, mu, G, self.nu, self.exact_nx, self.exact_ny)
+                          for p in zip(*(x.ravel() for x in v), strict=True)]).reshape(-1, 3)
+            return tuple(F[:, k].reshape(v[0].shape) for k in range(3))
         return fastsim(a, b, xi, eta, phi, N, mu, G, c11, c22, c23, nx=self.nx, ny=self.ny,
                        scheme=self.scheme, bound=self.bound)
 
