@@ -151,7 +151,7 @@ class BuildSummary:
 def creep_task(log_ab: float, s: np.ndarray, t: np.ndarray, sigma: np.ndarray, scale: float,
                model: CreepModel) -> np.ndarray:
     """The normalised forces of ``model`` on the (s, t, sigma) block at one ellipse ratio:
-    (ns, nt, nsigma, 3). One thread: the tasks run in parallel."""
+    (ns, nt, nsigma, 3). The exact solver runs on one thread (the tasks run in parallel)."""
     gs, gt, gg = np.meshgrid(s, t, sigma, indexing="ij")
     ab = float(np.exp(log_ab))
     u = np.array([creep_from_coordinates(float(a), float(b), float(c), ab, scale)
