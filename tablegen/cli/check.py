@@ -46,8 +46,8 @@ EXIT_GATE_FAILED = 3
 @click.option("--samples", type=click.IntRange(1, 10_000_000), default=4000, show_default=True,
               help="random creep and pose samples (end to end: a quarter of them)")
 @click.option("--end-to-end-samples", type=click.IntRange(0, 1_000_000), default=None,
-              help="random end-to-end samples, each one direct search + FASTSIM "
-                   "[default: samples/4]")
+              help="random end-to-end samples, each one direct search + the table's creep "
+                   "model [default: samples/4]")
 @click.option("--seed", type=int, default=0, show_default=True, help="random seed")
 @click.option("--exact-samples", type=click.IntRange(0, 1_000_000), default=300,
               show_default=True,
