@@ -6,9 +6,10 @@ A C or Fortran code reads them with the HDF5 library alone:
   string (`H5T_STRING`, NUL-padded), an integer as int64, a real number as float64, true/false
   as int8 1/0 (netCDF's byte; the one use of int8), a list as a 1-D attribute of one of these
   types (an empty list: an int64 attribute of null dataspace);
-- a mapping (``placement``, ``material``, ``grids``, ``fastsim``) as a group of the root of
-  the same name holding its entries: ``/material`` has the attributes ``E``, ``nu``, ``G``; a
-  mapping inside it is a subgroup (``/grids/pose/ty`` has ``start``, ``stop``, ``step``);
+- a mapping (``placement``, ``material``, ``grids``, ``fastsim``, an exact table's ``exact``)
+  as a group of the root of the same name holding its entries: ``/material`` has the
+  attributes ``E``, ``nu``, ``G``; a mapping inside it is a subgroup (``/grids/pose/ty`` has
+  ``start``, ``stop``, ``step``);
 - the two maps keyed by array path mirror the arrays: the manifest entry of ``pose/gap`` is the
   group ``/manifest/pose/gap`` (attributes ``shape``, ``dtype``, ``sha256``), its unit the
   attribute ``gap`` of ``/units/pose``.

@@ -222,3 +222,15 @@ def test_check_of_a_fastsim_table_reports_its_deviation_from_exact(quick_table, 
     assert json.loads((tmp_path / "c.json").read_text())["creep"]["vs_exact"] == v
     assert check_table(quick_table, samples=20, end_to_end_samples=0,
                        exact_samples=0)["creep"]["vs_exact"] is None
+
+
+def test_an_unknown_or_incomplete_creep_model_is_refused(exact_build):
+    """creep_model must name a model, and an exact table must say its solver grid (checked at
+    open, before the checksums: one TableError naming the attribute)."""
+    path, _ = exact_build
+    attrs = fmt.read_root_attrs(path)
+    fmt.check_root_attrs(attrs, "t", verify=False)
+    for edit, what in (({"creep_model": "contact"}, "'creep_model'"),
+                       ({"exact": {"nx": 40}}, "'exact'")):
+        with pytest.raises(fmt.TableError, match=what):
+            fmt.check_root_attrs({**attrs, **edit}, "t", verify=False)

@@ -142,9 +142,15 @@ def test_build_identity_keys_are_the_build_configurations():
     from tablegen.table.build import BuildConfig
     from tablegen.table.grid import QUICK_POSE
 
-    config = BuildConfig(wheel=load("S1002"), rail=load("UIC60"), pose=QUICK_POSE)
-    assert tuple(config.describe()) == fmt.IDENTITY_ATTRS
-    assert config.identity() == fmt.identity_of_attrs(json.loads(json.dumps(config.describe())))
+    fast = BuildConfig(wheel=load("S1002"), rail=load("UIC60"), pose=QUICK_POSE)
+    exact = BuildConfig(wheel=load("S1002"), rail=load("UIC60"), pose=QUICK_POSE,
+                        creep_model="exact")
+    assert tuple(exact.describe()) == fmt.IDENTITY_ATTRS
+    # a FASTSIM table has no exact solver grid (absent: `IDENTITY_DEFAULTS`)
+    assert tuple(fast.describe()) == tuple(k for k in fmt.IDENTITY_ATTRS if k != "exact")
+    for config in (fast, exact):
+        assert config.identity() == fmt.identity_of_attrs(
+            json.loads(json.dumps(config.describe())))
 
 
 # -- item 8: malformed attributes are one TableError, never TypeError/AttributeError ----------
