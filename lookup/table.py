@@ -322,7 +322,8 @@ class Table:
             f"creep model {self.creep_model}"
             + "".join(f", {k}={v}" for k, v in dict(a.get("exact") or {}).items())
             + (f" (at nu {mat['nu']:g})" if self.creep_model == "exact" else ""),
-            "fastsim " + ", ".join(f"{k}={v}" for k, v in dict(a["fastsim"]).items()),
+            "fastsim " + ", ".join(f"{k}={v}" for k, v in dict(a["fastsim"]).items())
+            + (" (not the creep table's model)" if self.creep_model != "fastsim" else ""),
             f"pose grid: {self.nslot} slots, {nvalid} contacts, {ncont} continued (pose, slot) "
             "entries",
             rng("ty", self.ty, "mm", 1e3),
