@@ -72,8 +72,14 @@ REQUIRED_ATTRS: tuple[str, ...] = (
 #: JSON `build_identity` hashes (``grids`` without the ``nslots`` the assembly adds).
 IDENTITY_ATTRS: tuple[str, ...] = (
     "wheel", "rail", "wheel_sha256", "rail_sha256", "placement", "material", "grids", "fastsim",
-    "max_contacts",
+    "max_contacts", "creep_model", "exact",
 )
+#: Identity attributes newer than the first tables of this version, with the value those
+#: tables imply (a FASTSIM creep table, no exact solver): hashed only when they differ from it,
+#: so the identities of FASTSIM tables (and their --resume) are those of before.
+IDENTITY_DEFAULTS: dict[str, Any] = {"creep_model": "fastsim", "exact": None}
+#: The creep models a table's ``creep_model`` may name (the theory that filled creep/F).
+CREEP_MODELS: tuple[str, ...] = ("fastsim", "exact")
 #: Root attributes outside `attributes_sha256` (the marker written after it, and itself).
 UNHASHED_ATTRS: tuple[str, ...] = ("complete", "attributes_sha256")
 #: Largest root-attribute document read (bytes): a table's is about 10 kB.
@@ -172,7 +178,8 @@ CREEP_COMPONENTS: tuple[str, ...] = ("fx", "fy", "mz")
 CREEP_COMPONENT = ArraySpec(("component",), "1", "component of creep/F: fx = Fx/(mu N), "
                             "fy = Fy/(mu N), mz = Mz/(mu N sqrt(ab))", "str")
 CREEP_F = ArraySpec(
-    CREEP_DIMS, "1", "normalised FASTSIM forces (Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))"
+    CREEP_DIMS, "1", "normalised creep forces (Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab))) of the "
+    "root attribute creep_model"
 )
 #: Stored quarter domain of the creep table (docs/FORMAT.md §creep).
 CREEP_DOMAIN: dict[str, tuple[float, float]] = {
@@ -327,13 +334,16 @@ def attributes_sha256(attrs: Mapping[str, Any]) -> str:
 
 def config_identity(description: Mapping[str, Any]) -> str:
     """SHA-256 (hex) of a build configuration's description (`IDENTITY_ATTRS`): the
-    ``build_identity`` of its table, and what a resumed build must match."""
-    return hashlib.sha256(json.dumps(dict(description), sort_keys=True).encode()).hexdigest()
+    ``build_identity`` of its table, and what a resumed build must match. An attribute of
+    `IDENTITY_DEFAULTS` at its default value is not hashed."""
+    d = {k: v for k, v in description.items()
+         if not (k in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[k])}
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 
 def identity_of_attrs(attrs: Mapping[str, Any]) -> str:
     """`config_identity` recomputed from a table's root attributes."""
-    d = {k: attrs.get(k) for k in IDENTITY_ATTRS}
+    d = {k: attrs.get(k, IDENTITY_DEFAULTS.get(k)) for k in IDENTITY_ATTRS}
     if isinstance(d["grids"], Mapping):
         d["grids"] = {k: v for k, v in d["grids"].items() if k != "nslots"}
     return config_identity(d)
@@ -358,6 +368,14 @@ def _check_attr_types(attrs: Mapping[str, Any], where: str) -> None:
             what = "a mapping" if kind is Mapping else "text"
             raise TableError(f"{where}: root attribute {key!r} must be {what}, got "
                              f"{type(attrs[key]).__name__}")
+    model = attrs.get("creep_model", IDENTITY_DEFAULTS["creep_model"])
+    if model not in CREEP_MODELS:
+        raise TableError(f"{where}: root attribute 'creep_model' = {str(model)[:40]!r} is not "
+                         f"one of {', '.join(CREEP_MODELS)}")
+    if model == "exact" and not (isinstance(attrs.get("exact"), Mapping) and all(
+            isinstance(attrs["exact"].get(k), int) for k in ("nx", "ny"))):
+        raise TableError(f"{where}: an exact table's root attribute 'exact' must be "
+                         "{nx: int, ny: int} (its solver grid)")
     for key in ("placement", "material"):
         bad = [k for k, v in attrs[key].items() if not _number(v)]
         if bad:
