@@ -159,7 +159,7 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
         if k < n:
             r = k & (RING - 1)
             p, t0, t1, t2, t3, sx, sy, o = creep_cell(pk, hd, a_over_b[k], ux[k], uy[k], uphi[k])
-            _creep_prefetch(pk, d0, d1, d2, p, True)
+            _creep_prefetch(pk, d0, d1, d2, p)
             prefetch_write(out, CREEP_NOUT * k)
             if (k & (INPUT_LINE - 1)) == 0:  # the input streams
                 prefetch_l1(a_over_b, k + INPUT_AHEAD)
@@ -186,25 +186,27 @@ def creep_kernel(pk, a_over_b, ux, uy, uphi, out, outside):
 
 
 @numba.njit(cache=True, inline="always")
-def _creep_prefetch(pk, d0, d1, d2, p, l1):
-    """Prefetch the lines of the creep cell at int16 index ``p`` (`lookup.interp.creep_interp`):
-    16 rows of 12 int16 (at most two lines each: their first is prefetched), into L1 when ``l1``."""
+def _creep_prefetch(pk, d0, d1, d2, p):
+    """Prefetch into L1 the lines of the creep cell at int16 index ``p``
+    (`lookup.interp.creep_interp`): the first line of each of its 16 rows of 12 int16."""
     q = int16_words(pk)
     for corner in range(4):
         o = p + (d0 if corner & 1 else 0) + (d1 if corner & 2 else 0)
-        _pf(q, o, l1)
-        _pf(q, o + d2, l1)
-        _pf(q, o + 2 * d2, l1)
-        _pf(q, o + 3 * d2, l1)
+        for r in range(4):
+            prefetch_l1(q, o + r * d2)
 
 
 @numba.njit(cache=True, inline="always")
-def _pf(a, i, l1):
-    """Prefetch ``a[i]`` into L1 (``l1``) or L2."""
-    if l1:
-        prefetch_l1(a, i)
-    else:
-        prefetch(a, i)
+def _creep_prefetch_corners(pk, d0, d1, p):
+    """Prefetch into L2 the first of the 4 rows of each (ln(a/b), t) corner of the creep cell at
+    int16 index ``p``: in `forces_kernel`, whose pose records keep more lines in flight, all
+    16 rows cost more than they save (measured per loaded contact: 4 rows +25 %, 16 rows +33 %,
+    none +40 % over the quadrilinear table's 8 lines)."""
+    q = int16_words(pk)
+    prefetch(q, p)
+    prefetch(q, p + d0)
+    prefetch(q, p + d1)
+    prefetch(q, p + d0 + d1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -426,7 +428,7 @@ def _forces_pipeline(pk, poses, creepages, mode, outputs, work, ring):
                 rec[r, s, _R_FY] = fys
                 rec[r, s, _R_MZ] = mzs
                 if fxs != 0.0:
-                    _creep_prefetch(pk, d0, d1, d2, p, False)
+                    _creep_prefetch_corners(pk, d0, d1, p)
         j = m - CREEP_AHEAD  # creep forces, resultant
         if j >= 0:
             r = j & (RING - 1)

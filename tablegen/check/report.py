@@ -9,8 +9,9 @@ from typing import Any
 
 __all__ = ["TARGETS", "failures", "report", "targets", "write_json"]
 
-#: Targets for the default table, fractions of mu N.
-TARGETS = {"creep_p99": 0.002, "creep_max": 0.005, "end_to_end_p99": 0.005}
+#: Targets for the default table, fractions of mu N (Mz: of mu N sqrt(ab)).
+TARGETS = {"creep_p99": 0.001, "creep_max": 0.005, "creep_mz_p99": 0.005,
+           "end_to_end_p99": 0.003}
 
 
 def targets(creep: dict, end_to_end: dict) -> dict[str, dict]:
@@ -18,6 +19,7 @@ def targets(creep: dict, end_to_end: dict) -> dict[str, dict]:
     values = {
         "creep_p99": creep["force"]["p99"],
         "creep_max": creep["force"]["max"],
+        "creep_mz_p99": creep["mz"]["p99"],
         "end_to_end_p99": end_to_end["force"]["p99"],
     }
     return {k: {"value": v, "target": TARGETS[k],
