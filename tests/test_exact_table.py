@@ -176,10 +176,11 @@ def test_cli_creep_options(tmp_path):
 
 
 def test_check_of_an_exact_table_compares_with_the_exact_theory(exact_build):
-    """The exact table's lookup at its nodes equals the exact direct path to float32 rounding
-    in the stored quarter (ux, uy >= 0); the check's node samples (every octant: the table's
-    symmetries reconstruct the rest) add the exact solver's own asymmetry under uy -> -uy,
-    within its tolerance (1e-4: e.g. fx = -3.3e-5 at pure uy, a/b = 1/30). The same samples
+    """The exact table's lookup at its nodes equals the exact direct path to the int16 rounding
+    of the packed block (`Table.creep_resolution`) in the stored quarter (ux, uy >= 0); the
+    check's node samples (every octant: the table's symmetries reconstruct the rest) add the
+    exact solver's own asymmetry under uy -> -uy, within its tolerance (1e-4: e.g.
+    fx = -3.3e-5 at pure uy, a/b = 1/30). The same samples
     against FASTSIM are percents off. The check says its direct path is exact and reports no
     FASTSIM-vs-exact block."""
     path, _ = exact_build
@@ -188,11 +189,13 @@ def test_check_of_an_exact_table_compares_with_the_exact_theory(exact_build):
     got = t.creep(ab, ux, uy, uphi)
     want = exact_normalised_batch(ux, uy, uphi, ab, NU, threads=1)
     err = np.abs(np.stack([got.fx, got.fy, got.mz]) - np.stack(want))
-    assert err.max() < 1e-6 and err.max() > 0  # float32: not the float64 values themselves
+    res = t.creep_resolution[:, None]  # not the float64 values themselves
+    assert np.all(err <= res * (1 + 1e-9) + 1e-12) and err.max() > 0
     r = check_table(t, samples=60, end_to_end_samples=2, seed=3, at_nodes=True)
     assert r["direct"]["creep_model"] == "exact" and r["direct"]["exact"] == {"nx": 40, "ny": 40}
     assert r["creep"]["model"] == "exact" and r["creep"]["vs_exact"] is None
-    assert r["creep"]["force"]["n"] == 60 and r["creep"]["force"]["max"] < 2e-4
+    assert r["creep"]["force"]["n"] == 60
+    assert r["creep"]["force"]["max"] < 1e-4 + float(np.hypot(*t.creep_resolution[:2]))
     assert r["end_to_end"]["n_poses"] == 2
     assert "exact theory 40x40" in report(r)
     model = direct_model(t)
@@ -203,9 +206,9 @@ def test_check_of_an_exact_table_compares_with_the_exact_theory(exact_build):
 
 def test_check_of_a_fastsim_table_reports_its_deviation_from_exact(quick_table, tmp_path):
     """The FASTSIM table against the exact theory on a subset of the creep samples, printed
-    and in the JSON. At the nodes the table is FASTSIM to float32 rounding, so the block is
+    and in the JSON. At the nodes the table is FASTSIM to its int16 rounding, so the block is
     FASTSIM's own model error: percents of mu N (measured 3-8 % at a/b 0.5-2, more under
-    spin on slender ellipses), thousands of times the table's error there."""
+    spin on slender ellipses), hundreds of times the table's error there."""
     r = check_table(quick_table, samples=150, end_to_end_samples=0, seed=7, at_nodes=True,
                     exact_samples=80)
     assert r["creep"]["model"] == "fastsim" and r["direct"]["creep_model"] == "fastsim"
@@ -214,7 +217,7 @@ def test_check_of_a_fastsim_table_reports_its_deviation_from_exact(quick_table, 
     assert v["exact"] == {"nx": 40, "ny": 40}
     assert 0.01 < v["force"]["max"] < 0.5
     assert 0 < v["force"]["median"] <= v["force"]["p99"] <= v["force"]["max"]
-    assert v["force"]["median"] > 1000 * r["creep"]["force"]["max"]
+    assert v["force"]["median"] > 100 * r["creep"]["force"]["max"]
     assert v["mz"]["max"] > 0.01
     text = report(r)
     assert "Kalker's exact theory" in text and "on 80 of these samples" in text
