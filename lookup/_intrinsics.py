@@ -14,7 +14,7 @@ k + D will read, so the random reads of a large table overlap instead of stallin
 other. A prefetch never faults. Locality 2, x86 ``prefetcht1``: into L2, which holds more
 misses in flight than L1 (forces 10 % faster than with ``prefetcht0``); ``prefetch_l1``
 (``prefetcht0``) serves `creep_kernel` (6 % faster with it on float64 creep nodes; on the
-float32 nodes both levels measure the same).
+float32 and on the int16 nodes both levels measure the same).
 
 ``prefetch_write(array, index)``: the same for a line about to be written (``prefetchw``, into
 L1 in exclusive state): `forces_kernel` fetches each pose's 8 output lines when it locates the
@@ -33,12 +33,12 @@ into row ``s`` of ``dst`` from column ``col``, four fields per instruction (`ble
 numba's own vectoriser leaves this loop scalar). Measured on forces: 5-14 % per pose.
 
 ``blend_creep(src, p, d0, d1, d2, w, a, b)``: the creep interpolant's 16 rows of 12 int16
-(`lookup.interp.creep_interp`: 4 sigma nodes x 3 outputs), each widened to <12 x float> and
+(`lookup.interp.creep_interp`: 4 sigma nodes x 3 outputs), each widened to <12 x double> and
 accumulated with a fused multiply-add (numba compiles without contraction), then combined along
 sigma; from int16 nodes (`int16_words`: the packed block holds the creep forces in int16 fixed
 point, a quarter of the bytes of float64). Measured (200 000 random queries, 32 MiB L3): the
-creep lookup 97 -> 84 ns with the fused products; the scalar sum of the same 192 products
-took 190 ns.
+creep lookup 95-99 ns (the scalar sum of the same 192 products: about 200 ns; float32 lanes:
+84 ns, but a step function of the creepages at 1e-7, see its docstring).
 
 ``lowest_bit(x)``: ``llvm.cttz``, the index of the lowest set bit: the kernels' slot loops walk
 the set bits of a slot mask (forces 10 % faster on random poses than a test per slot, which
