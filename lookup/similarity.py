@@ -41,7 +41,9 @@ box: ``s = 1`` is full sliding in the direction given by ``(t, sigma)``, so the 
 forces are continuous on the whole box (an axis per creepage, ``u / (|u| + c)`` each, is not: at
 two infinite creepages the limit depends on their ratio, which such axes cannot resolve). In the
 linear regime the forces are ``m`` times a function that is linear in ``t`` and in ``|sigma|``
-on each side of ``sigma = 0``, which multilinear interpolation reproduces. The ``s = 1`` nodes
+on each side of ``sigma = 0``, which the creep interpolant reproduces along t and sigma
+(`lookup.interp`: linear in t, cubic in each sigma half); along s it interpolates
+m = c s/(1 - s), which is no polynomial. The ``s = 1`` nodes
 are evaluated at ``m = SLIDING_MAGNITUDE``, where FASTSIM saturates every element.
 
 Spin convention: at every public boundary (:func:`reduced_creepages`,
