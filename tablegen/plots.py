@@ -392,6 +392,8 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
     away from and near the contact jumps. Returns the written paths."""
     from pathlib import Path
 
+    from tablegen.check.report import TARGETS
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     smp = result["samples"]
@@ -408,8 +410,9 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
     ax.set_title(f"creep table vs direct {model}", fontsize=9)
     bx.semilogx(c["a_over_b"], np.maximum(err, 1e-6), ".", ms=3, color="C0")
     bx.set_yscale("log")
-    bx.axhline(100 * 0.005, color="C3", ls="--", lw=0.8, label="0.5 % (max target)")
-    bx.axhline(100 * 0.002, color="C1", ls="--", lw=0.8, label="0.2 % (p99 target)")
+    for key, color, what in (("creep_max", "C3", "max"), ("creep_p99", "C1", "p99")):
+        v = 100 * TARGETS[key]
+        bx.axhline(v, color=color, ls="--", lw=0.8, label=f"{v:g} % ({what} target)")
     bx.set_xlabel("ellipse ratio a/b (-)")
     bx.set_ylabel("|ΔF| / (μ N) (%)")
     bx.grid(alpha=0.3, which="both")
@@ -428,7 +431,8 @@ def plot_check_errors(result: dict, out_dir: str | os.PathLike) -> list[str]:
         if e["error"]:
             ax.semilogy(1e3 * np.asarray(e["ty"]), np.maximum(100 * np.asarray(e["error"]), 1e-6),
                         ".", ms=4, color=color, label=f"{label} ({len(e['error'])} contacts)")
-    ax.axhline(100 * 0.005, color="k", ls="--", lw=0.8, label="0.5 % (p99 target)")
+    v = 100 * TARGETS["end_to_end_p99"]
+    ax.axhline(v, color="k", ls="--", lw=0.8, label=f"{v:g} % (p99 target)")
     ax.set_xlabel("wheelset lateral shift ty (mm)")
     ax.set_ylabel("per-contact error |ΔF| / (μ Nₖ) (%)")
     ax.set_title(f"{result['table']}: end-to-end error, table vs direct search + Hertz + {model}",
