@@ -110,9 +110,8 @@ assert P_K < RECORD_A and NFIELD - RECORD_A <= RECORD_B and P_MARGIN >= RECORD_A
 CELL_WORDS = 2
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
-#: Outputs per creep node; int16 values per creep row a query reads (4 sigma nodes x 3).
+#: Outputs per creep node (fx, fy, mz).
 CREEP_NOUT = 3
-CREEP_ROW = 4 * CREEP_NOUT
 #: Ghost nodes the extended creep block adds to the s axis (one per end) and to sigma (two
 #: halves with one per end, less the shared node 0: `creep_extended`).
 CREEP_S_GHOSTS, CREEP_SIGMA_GHOSTS = 2, 5

@@ -282,8 +282,9 @@ class Table:
         #: (ty, roll, yaw, slot) bool: the slot holds a contact at the node
         self.pose_valid: np.ndarray = valid == fmt.VALID_CONTACT
         self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3): the node values the block holds
-        #: (3,) the largest rounding of a node value of fx, fy, mz in the block (half its int16
-        #: quantum, `lookup.layout.creep_quantised`): how far Table.F may be off the file's F
+        #: (3,) the largest rounding of a node value of fx, fy (fractions of mu N) and mz (of
+        #: mu N sqrt(ab)) in the block (half its int16 quantum, `lookup.layout.creep_quantised`):
+        #: how far Table.F may be off the file's F
         self.creep_resolution: np.ndarray = 0.5 * parts["F_scale"]
 
     @property

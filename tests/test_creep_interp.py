@@ -9,6 +9,7 @@ from lookup import layout
 from lookup.points import creep_point
 from lookup.similarity import creep_from_coordinates
 from tests.test_lookup_pack import _parts
+from tests.test_lookup_table import creep_atol
 
 C = 0.8
 LOG_AB = np.log(np.array([0.25, 1.0, 4.0]))
@@ -26,13 +27,6 @@ def _table(F):
 def _sampled(f):
     g = np.meshgrid(LOG_AB, S, T, SIGMA, indexing="ij")
     return np.stack(f(*g), axis=-1)
-
-
-def _atol(F):
-    """The int16 rounding carried through the weights plus the float32 sums (`creep_atol` of
-    the table tests, for a block packed here)."""
-    q = float(np.abs(layout.creep_extended(F)).max()) / (layout.CREEP_QMAX - layout.CREEP_QMARGIN)
-    return 1.5625 * 0.5 * q + 1e-6 * q * layout.CREEP_QMAX
 
 
 @numba.njit
@@ -72,7 +66,7 @@ def test_creep_interpolant_is_exact_at_the_nodes():
     g = [a.ravel() for a in np.meshgrid(LOG_AB, S[1:-1], T, SIGMA[1:-1], indexing="ij")]
     got = _at(pk, *g)
     want = F[:, 1:-1, :, 1:-1].reshape(-1, 3)
-    assert np.abs(got - want).max() <= _atol(F)
+    assert np.abs(got - want).max() <= creep_atol(F)
 
 
 def test_creep_interpolant_reproduces_quadratics_in_s_and_each_sigma_half():
@@ -80,7 +74,7 @@ def test_creep_interpolant_reproduces_quadratics_in_s_and_each_sigma_half():
     pk = _table(F)
     q = _random_coordinates(np.random.default_rng(2), 3000)
     got = _at(pk, *q)
-    assert np.abs(got - np.stack(_quadratic(*q), axis=-1)).max() <= _atol(F)
+    assert np.abs(got - np.stack(_quadratic(*q), axis=-1)).max() <= creep_atol(F)
 
 
 def test_creep_interpolant_is_cubic_not_higher():
@@ -90,7 +84,7 @@ def test_creep_interpolant_is_cubic_not_higher():
         F = _sampled(f)
         q = _random_coordinates(np.random.default_rng(3), 2000)
         err = np.abs(_at(_table(F), *q) - np.stack(f(*q), axis=-1)).max()
-        assert err > 10 * _atol(F)
+        assert err > 10 * creep_atol(F)
 
 
 def test_creep_interpolant_is_continuous_across_sigma_zero():
@@ -127,5 +121,5 @@ def test_creep_interpolant_never_exceeds_the_largest_node_force():
     np.testing.assert_allclose(got[:, 0], -top, rtol=1e-12)
     low = _at(pk, lab, np.full(n, 0.1), t, sigma)  # below the bound: the plain interpolant,
     # the cubic through the ghost 3 f(0) - 3 f(0.2) + f(0.4) and the nodes 0, 0.6, 1
-    np.testing.assert_allclose(low[:, 0], -(0.75 * 0.6 - 0.125 * 1.0), rtol=0, atol=_atol(F))
-    assert np.all(np.abs(low[:, 1]) <= _atol(F))
+    np.testing.assert_allclose(low[:, 0], -(0.75 * 0.6 - 0.125 * 1.0), rtol=0, atol=creep_atol(F))
+    assert np.all(np.abs(low[:, 1]) <= creep_atol(F))
