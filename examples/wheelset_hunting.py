@@ -472,7 +472,7 @@ def simulate(
             f"V = {V} m/s: the wheelset left the table's pose grid after {steps * dt * V:.2f} m "
             f"(y = {1e3 * last[1]:.3f} mm, psi = {1e3 * last[2]:.3f} mrad, roll = "
             f"{1e3 * np.interp(last[1], ws[0], ws[1]):.3f} mrad; grid ty "
-            f"[{1e3 * table.ty[0]:.1f}, {1e3 * table.ty[-1]:.1f}] mm, roll "
+            f"[{1e3 * table.ty_range[0]:.1f}, {1e3 * table.ty_range[1]:.1f}] mm, roll "
             f"[{1e3 * table.roll[0]:.1f}, {1e3 * table.roll[-1]:.1f}] mrad, yaw "
             f"[{1e3 * table.yaw[0]:.1f}, {1e3 * table.yaw[-1]:.1f}] mrad)")
     if status & NO_CONTACT:

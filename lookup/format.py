@@ -42,8 +42,8 @@ FORMAT_NAME = "wheelrail-table"
 #: The one statement of the format version (the writer writes it, `check_root_attrs` refuses
 #: any other). 2: the kalker/ group (c_ij over ln(a/b)) the forces read; 3: pose/margin and
 #: continued slots, native HDF5 attributes and dimension scales, zarr consolidated metadata,
-#: creep/component labels.
-FORMAT_VERSION = 3
+#: creep/component labels; 4: the sheared pose axis ty_eff = ty + pose_shear * roll.
+FORMAT_VERSION = 4
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -62,6 +62,7 @@ REQUIRED_ATTRS: tuple[str, ...] = (
     "sign_convention",
     "units",
     "creep_scale",
+    "pose_shear",
     "manifest",
     "build_identity",
     "attributes_sha256",
@@ -113,11 +114,19 @@ class ArraySpec:
     flag_meanings: tuple[str, ...] = ()
 
 
-POSE_DIMS: tuple[str, ...] = ("ty", "roll", "yaw", "slot")
+POSE_DIMS: tuple[str, ...] = ("ty_eff", "roll", "yaw", "slot")
+
+#: Root attribute: the shear k (m/rad) of the pose grid. Its first axis is the effective lateral
+#: shift ty_eff = ty + k roll, not ty: rolling the wheelset by roll moves the wheel over the
+#: rail by about r0 roll, so the contact jumps and the flange root lie along lines of constant
+#: ty + r0 roll, which the sheared grid makes parallel to its roll axis (k = r0; k = 0 is a
+#: plain ty axis). The table serves the rectangle `pose_box` inside the parallelogram.
+POSE_SHEAR_ATTR = "pose_shear"
 
 #: Coordinates of the pose table (group ``pose``).
 POSE_COORDS: dict[str, ArraySpec] = {
-    "ty": ArraySpec(("ty",), "m", "lateral shift of the wheelset (+y = to the left)"),
+    "ty_eff": ArraySpec(("ty_eff",), "m", "effective lateral shift ty + pose_shear * roll "
+                        "(ty: lateral shift of the wheelset, +y = to the left)"),
     "roll": ArraySpec(("roll",), "rad", "wheelset roll angle (> 0 lifts the left wheel)"),
     "yaw": ArraySpec(("yaw",), "rad", "wheelset yaw angle (> 0 turns the axle front left)"),
     "slot": ArraySpec(("slot",), "1", "contact slot (one physical contact per slot)", "int64"),
@@ -164,7 +173,7 @@ POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this po
                        "fields continued onto a pose without it (margin < 0)", "uint8",
                        ("no_contact", "contact", "continued"))
 VALID_NONE, VALID_CONTACT, VALID_CONTINUED = 0, 1, 2
-POSE_DZ = ArraySpec(("ty", "roll", "yaw"), "m", "vertical wheelset centre position at first touch")
+POSE_DZ = ArraySpec(("ty_eff", "roll", "yaw"), "m", "vertical wheelset centre position at first touch")
 
 CREEP_DIMS: tuple[str, ...] = ("log_ab", "s", "t", "sigma", "component")
 CREEP_COORDS: dict[str, ArraySpec] = {
@@ -211,6 +220,15 @@ WHEELSET_ARRAYS: dict[str, ArraySpec] = {
 }
 
 
+def pose_box(ty_eff: tuple[float, float], roll: tuple[float, float],
+             shear: float) -> tuple[float, float]:
+    """The ty range (m) a sheared pose grid serves: the largest [lo, hi] with ty + shear * roll
+    inside ``ty_eff`` = (first, last node) for every roll in ``roll`` = (first, last node).
+    With shear 0 it is the ty_eff axis itself."""
+    lo_k, hi_k = sorted((shear * roll[0], shear * roll[1]))
+    return ty_eff[0] - lo_k, ty_eff[1] - hi_k
+
+
 def pose_path(name: str) -> str:
     """Array path of a pose-table array (coordinate or field)."""
     return f"pose/{name}"
@@ -233,7 +251,7 @@ def wheelset_path(name: str) -> str:
 
 #: Arrays the runtime needs; a table lacking one is refused.
 RUNTIME_ARRAYS: tuple[str, ...] = (
-    *(pose_path(n) for n in ("ty", "roll", "yaw", "valid", *POSE_FIELD_NAMES)),
+    *(pose_path(n) for n in ("ty_eff", "roll", "yaw", "valid", *POSE_FIELD_NAMES)),
     *(creep_path(n) for n in (*CREEP_COORDS, "F")),
     *(kalker_path(n) for n in ("log_ab", *KALKER_ARRAYS)),
 )
@@ -363,6 +381,9 @@ def _check_attr_types(attrs: Mapping[str, Any], where: str) -> None:
              "build_identity": str, "attributes_sha256": str, "placement": Mapping,
              "material": Mapping, "grids": Mapping, "fastsim": Mapping, "units": Mapping,
              "manifest": Mapping}
+    if not _number(attrs[POSE_SHEAR_ATTR]):
+        raise TableError(f"{where}: root attribute {POSE_SHEAR_ATTR!r} must be a finite number "
+                         f"(m/rad), got {str(attrs[POSE_SHEAR_ATTR])[:40]!r}")
     for key, kind in kinds.items():
         if not isinstance(attrs[key], kind):
             what = "a mapping" if kind is Mapping else "text"

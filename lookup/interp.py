@@ -2,7 +2,8 @@
 
 * `locate`: the cell of a coordinate on an increasing axis (direct index on a uniform axis,
   else bisection), clamped and flagged outside.
-* pose fields (`pose_locate`, `pose_blend`): trilinear in (ty, roll, yaw), per slot. Where a
+* pose fields (`pose_locate`, `pose_blend`): trilinear in (ty_eff, roll, yaw), per slot, with
+  the sheared ty_eff = ty + k roll (`lookup.format.POSE_SHEAR_ATTR`). Where a
   slot's contact exists at some corners of a cell only (it folds away or appears inside the
   cell), its fields are continued onto the other corners (`tablegen.table.slots.
   continue_slots`) and the slot is valid where its interpolated fold margin is >= 0 (or, where
@@ -68,9 +69,12 @@ from lookup.layout import (
     H_ROLL,
     H_S,
     H_SCALE,
+    H_SHEAR,
     H_SIGMA,
     H_T,
     H_TY,
+    H_TYHI,
+    H_TYLO,
     H_YAW,
     K_C11,
     K_C22,
@@ -331,17 +335,31 @@ def creep_forces(pk, d0, d1, d2, p, t0, t1, t2, t3, fxs, fys, mzs):
 
 @numba.njit(cache=True, inline="always")
 def pose_locate(pk, ty, roll, yaw, right):
-    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, c) with ``c`` the flat cell index."""
+    """Cell of a pose: (i0, i1, i2, t0, t1, t2, outside, c) with ``c`` the flat cell index.
+
+    The first axis is ty_eff = ty + k roll (`lookup.layout.H_SHEAR`): ty is clamped to the
+    range the table serves (`H_TYLO`, `H_TYHI`) and roll to its axis first, so that a clamped
+    pose is the nearest one of the box, whose ty_eff the axis holds."""
     if right:
         ty, roll, yaw = -ty, -roll, -yaw
     nty = int(pk[H_NTY])
     nroll = int(pk[H_NROLL])
     nyaw = int(pk[H_NYAW])
-    i0, t0, o0 = locate(pk, int(pk[H_TY]), nty, pk[H_INVH_TY], ty)
-    i1, t1, o1 = locate(pk, int(pk[H_ROLL]), nroll, pk[H_INVH_ROLL], roll)
+    lo = pk[H_TYLO]
+    hi = pk[H_TYHI]
+    oy = not (ty >= lo and ty <= hi)  # and NaN, which stays NaN below
+    ty = lo if ty < lo else (hi if ty > hi else ty)
+    ro = int(pk[H_ROLL])
+    r = roll
+    first = load(pk, ro)
+    last = load(pk, ro + nroll - 1)
+    r = first if r < first else (last if r > last else r)
+    i1, t1, o1 = locate(pk, ro, nroll, pk[H_INVH_ROLL], r)
+    o1 = o1 or r != roll
+    i0, t0, o0 = locate(pk, int(pk[H_TY]), nty, pk[H_INVH_TY], ty + pk[H_SHEAR] * r)
     i2, t2, o2 = locate(pk, int(pk[H_YAW]), nyaw, pk[H_INVH_YAW], yaw)
     c = (i0 * max(nroll - 1, 1) + i1) * max(nyaw - 1, 1) + i2
-    return i0, i1, i2, t0, t1, t2, o0 or o1 or o2, c
+    return i0, i1, i2, t0, t1, t2, oy or o0 or o1 or o2, c
 
 
 @numba.njit(cache=True, inline="always")

@@ -9,12 +9,14 @@ each part on a 64-byte line):
 
     header      HEADER words        `H_*` below: `PACK_VERSION`, node counts, creep scale, G,
                                     1/step of each uniform axis (`H_INVH_*`, 0: bisect), offsets
-    pose axes ty, roll, yaw         (m, rad, rad), strictly increasing
-    pose records A [ty, roll, yaw, slot, RECORD_A]    the first FORCES_NFIELD pose fields
+    pose axes ty_eff, roll, yaw     (m, rad, rad), strictly increasing; ty_eff = ty + k roll
+                                    with the shear k (header `H_SHEAR`) and the ty range the
+                                    table serves (`H_TYLO`, `H_TYHI`, `lookup.format.pose_box`)
+    pose records A [ty_eff, roll, yaw, slot, RECORD_A]    the first FORCES_NFIELD pose fields
                                     (`lookup.format.POSE_FIELD_NAMES`; those the forces read:
                                     one 64-byte line), k_hertz = 0 where the slot holds
                                     neither a contact nor values continued from one
-    pose records B [ty, roll, yaw, slot, RECORD_B]    the other fields, zero-padded
+    pose records B [ty_eff, roll, yaw, slot, RECORD_B]    the other fields, zero-padded
     cell masks  [cty, croll, cyaw, 2]  bit s of word 0 set: slot s holds a contact at a corner
                                     of the cell (and values at all 8); of word 1: not at all 8
                                     corners (the query reads the slot's fold margin)
@@ -45,7 +47,7 @@ import math
 import numba
 import numpy as np
 
-from lookup.format import FORCES_NFIELD, KALKER_ARRAYS, POSE_FIELD_INDEX
+from lookup.format import FORCES_NFIELD, KALKER_ARRAYS, POSE_FIELD_INDEX, pose_box
 
 NFIELD = len(POSE_FIELD_INDEX)
 P_GAP = POSE_FIELD_INDEX["gap"]
@@ -86,12 +88,13 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 7
-#: Header words (float64 each; counts and offsets are exact integers).
+PACK_VERSION = 8
+#: Header words (float64 each; counts and offsets are exact integers). The first pose axis
+#: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
 H_NAB, H_NS, H_NT, H_NSIGMA, H_SCALE, H_G = 6, 7, 8, 9, 10, 11
-#: 1/step of the axes ty, roll, yaw, ln(a/b), s, t, sigma, in that order (0: not uniform).
-PACK_AXES = ("ty", "roll", "yaw", "log_ab", "s", "t", "sigma")
+#: 1/step of the axes ty_eff, roll, yaw, ln(a/b), s, t, sigma, in that order (0: not uniform).
+PACK_AXES = ("ty_eff", "roll", "yaw", "log_ab", "s", "t", "sigma")
 H_INVH = 12
 H_INVH_TY, H_INVH_ROLL, H_INVH_YAW, H_INVH_AB, H_INVH_S, H_INVH_T, H_INVH_SIGMA = (
     H_INVH + i for i in range(len(PACK_AXES)))
@@ -101,7 +104,10 @@ H_LENGTH = 30  # total length of the packed array
 H_NK, H_KC, H_KX0, H_KINVH = 31, 32, 33, 34  # kalker: nodes, offset, first ln(a/b), 1/step
 H_FQ = 35  # scale of the int16 creep values of fx, fy, mz (words 35, 36, 37)
 H_FMAX = 38  # the largest hypot(fx, fy) of the creep nodes held: the interpolant's bound
-HEADER = 40
+#: the pose grid's shear k (m/rad) and the ty range it serves (m): a query's ty is clamped to
+#: [H_TYLO, H_TYHI] (and flagged outside it), then located at ty + k roll on the ty_eff axis
+H_SHEAR, H_TYLO, H_TYHI = 39, 40, 41
+HEADER = 48
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
 RECORD_A, RECORD_B = NF_FORCES, -(-(NFIELD - NF_FORCES) // 4) * 4
@@ -211,9 +217,10 @@ def creep_quantised(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
          sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
-         kalker_log_ab: np.ndarray, kalker_c: np.ndarray) -> np.ndarray:
+         kalker_log_ab: np.ndarray, kalker_c: np.ndarray, shear: float = 0.0) -> np.ndarray:
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
+    ``ty`` is the first pose axis, ty_eff = ty + ``shear`` roll (m/rad; 0: a plain ty axis);
     ``values`` (nty, nroll, nyaw, nslot, NFIELD), ``valid`` (nty, nroll, nyaw, nslot) codes
     (`cell_masks`; a bool array: every True a contact),
     ``F`` (nab, ns, nt, nsigma, 3), finite, nsigma odd, held as int16 (`creep_quantised`:
@@ -270,6 +277,14 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     head[H_INVH:H_INVH + len(PACK_AXES)] = [inv_step(a) for a in axes]
     head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
     head[H_FQ:H_FQ + CREEP_NOUT] = fscale
+    if not math.isfinite(shear):
+        raise ValueError(f"pose shear {shear!r} m/rad is not finite")
+    box = pose_box((axes[0][0], axes[0][-1]), (axes[1][0], axes[1][-1]), shear)
+    if not box[0] <= box[1]:
+        raise ValueError(f"the pose grid serves no ty: ty_eff [{axes[0][0]:.6g}, "
+                         f"{axes[0][-1]:.6g}] m is narrower than shear {shear:g} m/rad times "
+                         "the roll range")
+    head[[H_SHEAR, H_TYLO, H_TYHI]] = (shear, *box)
     held = np.rint(F / fscale) * fscale  # the node values the block holds
     head[H_FMAX] = float(np.hypot(held[..., 0], held[..., 1]).max())
     off = HEADER
@@ -442,6 +457,13 @@ def _values_ok(pk, h_counts, axes):
     return True
 
 
+@numba.njit(cache=True, inline="always")
+def _box_ok(pk):
+    """The shear and the ty range served are finite and ordered."""
+    lo, hi = pk[H_TYLO], pk[H_TYHI]
+    return abs(pk[H_SHEAR]) < math.inf and abs(lo) < math.inf and abs(hi) < math.inf and lo <= hi
+
+
 @numba.njit(cache=True)
 def layout_error(pk, n):
     """Check a packed table of ``n`` float64 words before any kernel reads it: 0
@@ -452,7 +474,7 @@ def layout_error(pk, n):
     inside the declared length, and the declared length <= n (what `table_ok` checks on every
     call: with the kernels' own clamping of indices and slot masks, `lookup.interp`, it keeps
     every read inside the block); and the values: counts and offsets integers, the ends and
-    steps of every axis finite and ordered (without them a kernel reads inside the block but
+    steps of every axis finite and ordered, the pose shear and ty range finite (without them a kernel reads inside the block but
     serves garbage). A table's integrity is `lookup.format`'s check at open.
     """
     if not _head_ok(pk, n):
@@ -461,7 +483,7 @@ def layout_error(pk, n):
     if not (pose_spans_ok(pk) and _values_ok(
             pk, (H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS),
             ((H_TY, H_NTY, H_INVH_TY), (H_ROLL, H_NROLL, H_INVH_ROLL),
-             (H_YAW, H_NYAW, H_INVH_YAW)))):
+             (H_YAW, H_NYAW, H_INVH_YAW))) and _box_ok(pk)):
         return LAYOUT_POSE
     if not (creep_spans_ok(pk) and _values_ok(
             pk, (H_NAB, H_NS, H_NT, H_NSIGMA, H_LOG_AB, H_S, H_T, H_SIGMA, H_F),

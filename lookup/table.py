@@ -29,6 +29,9 @@ those values.
 
 Out of range (``outside=``): "raise" (default, OutsideTableError naming the query and the
 range), "clamp" (clamp to the table edge and flag in ``outside``), "nan" (NaN results, flagged).
+The pose box is ``ty_range`` x the roll axis x the yaw axis: the pose grid's first axis is the
+sheared ty_eff = ty + shear roll (`lookup.format.POSE_SHEAR_ATTR`), a clamped pose the nearest
+one of the box.
 Load sharing: N_k = k_k (delta - gap_k)^1.5 with a common approach delta, solved for the total
 N (``N=``) or with delta given (``approach=``); then a = a1 N_k^(1/3), b = b1 N_k^(1/3),
 p0 = 3 N_k/(2 pi a b), reduced creepages (`lookup.similarity`, with Kalker's c_ij of the
@@ -211,10 +214,19 @@ class Table:
 
     def _build(self, arrays: dict[str, np.ndarray], where: str) -> None:
         p, c = fmt.pose_path, fmt.creep_path
-        self.ty = _check_axis("pose/ty", arrays[p("ty")], where)
+        #: the first pose axis, ty_eff = ty + shear roll (m), and the shear (m/rad)
+        self.ty_eff = _check_axis("pose/ty_eff", arrays[p("ty_eff")], where)
         self.roll = _check_axis("pose/roll", arrays[p("roll")], where)
         self.yaw = _check_axis("pose/yaw", arrays[p("yaw")], where)
-        shape3 = (self.ty.size, self.roll.size, self.yaw.size)
+        self.shear = float(self.attrs[fmt.POSE_SHEAR_ATTR])
+        #: (lo, hi): the ty range (m) served at every roll of the roll axis (`lookup.format.
+        #: pose_box`); the pose box is ty_range x roll axis x yaw axis
+        self.ty_range = fmt.pose_box((self.ty_eff[0], self.ty_eff[-1]),
+                                     (self.roll[0], self.roll[-1]), self.shear)
+        if not self.ty_range[0] <= self.ty_range[1]:
+            raise TableError(f"{where}: the pose grid serves no ty: ty_eff spans less than "
+                             f"pose_shear {self.shear:g} m/rad times the roll range")
+        shape3 = (self.ty_eff.size, self.roll.size, self.yaw.size)
         valid = np.ascontiguousarray(arrays[p("valid")], dtype=np.uint8)
         if valid.ndim != 4 or valid.shape[:3] != shape3:
             raise TableError(f"{where}: pose/valid has shape {valid.shape}, axes give {shape3}+")
@@ -271,15 +283,15 @@ class Table:
         if self.nslot > layout.MAX_SLOTS:
             raise TableError(f"{where}: {self.nslot} slots, the runtime holds {layout.MAX_SLOTS}")
         try:
-            self._pk = layout.pack(self.ty, self.roll, self.yaw, values, valid, self.log_ab,
-                                   self.s, self.t, self.sigma, F, self.creep_scale, self.G,
-                                   self.kalker_log_ab, self.kalker_c)
+            self._pk = layout.pack(self.ty_eff, self.roll, self.yaw, values, valid,
+                                   self.log_ab, self.s, self.t, self.sigma, F, self.creep_scale,
+                                   self.G, self.kalker_log_ab, self.kalker_c, self.shear)
         except ValueError as e:
             raise TableError(f"{where}: {e}") from None
         parts = layout.unpack(self._pk)
-        #: (ty, roll, yaw, slot) uint8 pose/valid codes (`lookup.format.VALID_CONTACT`, ...)
+        #: (ty_eff, roll, yaw, slot) uint8 pose/valid codes (`lookup.format.VALID_CONTACT`, ...)
         self.pose_codes: np.ndarray = valid
-        #: (ty, roll, yaw, slot) bool: the slot holds a contact at the node
+        #: (ty_eff, roll, yaw, slot) bool: the slot holds a contact at the node
         self.pose_valid: np.ndarray = valid == fmt.VALID_CONTACT
         self.F: np.ndarray = parts["F"]  # (ab, s, t, sigma, 3): the node values the block holds
         #: (3,) the largest rounding of a node value of fx, fy (fractions of mu N) and mz (of
@@ -289,7 +301,7 @@ class Table:
 
     @property
     def pose_values(self) -> np.ndarray:
-        """The pose fields (ty, roll, yaw, slot, field) in `lookup.format.POSE_FIELD_NAMES`
+        """The pose fields (ty_eff, roll, yaw, slot, field) in `lookup.format.POSE_FIELD_NAMES`
         order, as packed (a new array from the block's two record blocks on each call)."""
         return layout.unpack(self._pk)["values"]
 
@@ -332,7 +344,9 @@ class Table:
             + (" (not the creep table's model)" if self.creep_model != "fastsim" else ""),
             f"pose grid: {self.nslot} slots, {nvalid} contacts, {ncont} continued (pose, slot) "
             "entries",
-            rng("ty", self.ty, "mm", 1e3),
+            rng("ty_eff", self.ty_eff, "mm", 1e3),
+            f"  ty      served [{1e3 * self.ty_range[0]:+.6g}, {1e3 * self.ty_range[1]:+.6g}] mm "
+            f"(ty_eff = ty + {self.shear:g} m/rad x roll)",
             rng("roll", self.roll, "mrad", 1e3),
             rng("yaw", self.yaw, "mrad", 1e3),
             f"creep grid (creep_scale c = {self.creep_scale:g}):",
@@ -513,10 +527,11 @@ class Table:
             return
         sign = -1.0 if right else 1.0
         note = " (right wheel: the table is read at -ty, -roll, -yaw)" if right else ""
-        for name, v, ax, unit in (("ty", t, self.ty, "m"), ("roll", r, self.roll, "rad"),
-                                  ("yaw", y, self.yaw, "rad")):
+        for name, v, (lo, hi), unit in (("ty", t, self.ty_range, "m"),
+                                        ("roll", r, (self.roll[0], self.roll[-1]), "rad"),
+                                        ("yaw", y, (self.yaw[0], self.yaw[-1]), "rad")):
             m = sign * v
-            _raise_outside(name, m, ax[0], ax[-1], unit + note, (m < ax[0]) | (m > ax[-1]))
+            _raise_outside(name, m, lo, hi, unit + note, (m < lo) | (m > hi))
 
 
 def _policy(outside: str) -> str:

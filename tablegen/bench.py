@@ -184,7 +184,7 @@ def _rgi_points(table: Table, ab, ux, uy, uphi) -> np.ndarray:
 
 
 def _pose_queries(table: Table, rng: np.random.Generator, n: int):
-    ty = rng.uniform(table.ty[0], table.ty[-1], n)
+    ty = rng.uniform(*table.ty_range, n)
     roll = rng.uniform(table.roll[0], table.roll[-1], n)
     yaw = rng.uniform(table.yaw[0], table.yaw[-1], n)
     shape = (n, table.nslot)
@@ -276,8 +276,9 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
         lambda: _user_creep_loop(args, a_, b_, p0_, mus, *cij, xis, etas, phis), repeat, k.size)
 
     phase = np.linspace(0.0, 40.0 * np.pi, n)
-    half = [0.5 * (a[-1] - a[0]) for a in (table.ty, table.roll, table.yaw)]
-    mid = [0.5 * (a[-1] + a[0]) for a in (table.ty, table.roll, table.yaw)]
+    box = (table.ty_range, table.roll, table.yaw)
+    half = [0.5 * (a[-1] - a[0]) for a in box]
+    mid = [0.5 * (a[-1] + a[0]) for a in box]
     path = (np.ascontiguousarray(mid[0] + 0.8 * half[0] * np.sin(phase)),
             np.ascontiguousarray(mid[1] + 0.3 * half[1] * np.sin(phase)),
             np.ascontiguousarray(mid[2] + 0.3 * half[2] * np.cos(phase)))
@@ -292,10 +293,10 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
     clock.wall["forces_contact_trajectory"] *= n / loaded_path
     sec["scalar_forces_call"] = clock.best(
         "scalar_forces_call",
-        lambda: table.forces(0.5 * (table.ty[0] + table.ty[-1]), 0.0, 0.0, 1e-3, 0.0, 0.0, 0.3,
+        lambda: table.forces(0.5 * sum(table.ty_range), 0.0, 0.0, 1e-3, 0.0, 0.0, 0.3,
                              N=80e3, outside="clamp"), 20 * repeat)
 
-    tyl = np.linspace(table.ty[0], table.ty[-1], build_poses)
+    tyl = np.linspace(*table.ty_range, build_poses)
     sec["build_pose"] = clock.best("build_pose",
                                    lambda: pose_task(model.wheel, model.rail, model.placement,
                                                      model.material, tyl, 0.0, 0.0,

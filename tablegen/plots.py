@@ -662,7 +662,7 @@ def jump_sweep(table, model, windows=JUMP_WINDOWS, step: float = 0.01e-3, N: flo
     from lookup.physics import track_forces
     from tablegen.check.sections import direct_forces
 
-    lo, hi = float(table.ty[0]), float(table.ty[-1])
+    lo, hi = (float(v) for v in table.ty_range)
     out = []
     for a, b in windows:
         a, b = max(a, lo), min(b, hi)
@@ -739,7 +739,7 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
     desc = (f"{name}, 1:{1 / pl.inclination:.0f}, gauge {1e3 * pl.gauge:.0f} mm, "
             f"flange back {1e3 * pl.flange_back:.0f} mm" if pl.inclination > 0 else name)
     paths = []
-    half = max(abs(float(table.ty[0])), abs(float(table.ty[-1])))
+    half = max(abs(float(v)) for v in table.ty_range)
     wf = wheelset_functions(model.wheel, model.rail, np.linspace(-half, half, 481),
                             placement=pl, include_jumps=True)
     p = out / "contact_angle.png"
@@ -751,7 +751,7 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
         plot_wheelset_table(ws, p, title=f"rolling radius difference and conicity, {desc}",
                             half_play=wf.half_play)
         paths.append(str(p))
-    ty = table.ty[np.linspace(0, table.ty.size - 1, min(table.ty.size, 61)).round().astype(int)]
+    ty = np.linspace(*table.ty_range, 61)
     geo = table.geometry(ty, 0.0, 0.0, outside="clamp")
     p = out / "contact_points.png"
     plot_contact_points(model.wheel, model.rail, geo, ty, p,
@@ -777,7 +777,7 @@ def plot_table(table, out_dir: str | os.PathLike) -> list[str]:
 def _centred_contact(table, N: float) -> tuple[float, float, tuple[float, ...]] | None:
     """(a, b (m), (c11, c22, c23)) of the table's tread contact at the centred pose under the
     load N (N), or None if the table has none there."""
-    ty0 = float(np.clip(0.0, table.ty[0], table.ty[-1]))
+    ty0 = float(np.clip(0.0, *table.ty_range))
     g = table.geometry(ty0, 0.0, 0.0, outside="clamp")
     ok = np.flatnonzero(g["valid"] & (g["gap"] == 0.0))
     if ok.size == 0:

@@ -25,7 +25,7 @@ from tablegen.table.grid import MM, MRAD, Axis, CreepGrid, PoseGrid
 
 TINY_POSE = PoseGrid(ty=Axis("ty", -8 * MM, 8 * MM, 2 * MM),
                      roll=Axis("roll", -2 * MRAD, 2 * MRAD, 2 * MRAD),
-                     yaw=Axis("yaw", 0.0, 10 * MRAD, 10 * MRAD))
+                     yaw=Axis("yaw", 0.0, 10 * MRAD, 10 * MRAD), shear=0.46)
 TINY_CREEP = CreepGrid(n_ab=3, n_s=5, n_t=3, n_sigma=5)
 
 
@@ -233,8 +233,8 @@ def test_complete_table_not_overwritten_without_force(tiny_table):
 def test_xarray_sees_named_dimensions(tiny_table):
     xr = pytest.importorskip("xarray")
     ds = xr.open_zarr(tiny_table, group="pose", consolidated=False)
-    assert ds["gap"].dims == ("ty", "roll", "yaw", "slot")
-    np.testing.assert_allclose(ds["ty"].values, TINY_POSE.ty.values())
+    assert ds["gap"].dims == ("ty_eff", "roll", "yaw", "slot")
+    np.testing.assert_allclose(ds["ty_eff"].values, TINY_POSE.ty_eff().values())
     assert ds["gap"].attrs["units"] == "m"
     creep = xr.open_zarr(tiny_table, group="creep", consolidated=False)
     assert creep["F"].dims == ("log_ab", "s", "t", "sigma", "component")

@@ -99,7 +99,7 @@ def _poses(table, n: int, right: bool, seed: int) -> tuple[np.ndarray, ...]:
     rng = np.random.default_rng(seed)
     sign = -1.0 if right else 1.0
     out = []
-    for ax in (table.ty, table.roll, table.yaw):
+    for ax in (table.ty_eff, table.roll, table.yaw):
         span = ax[-1] - ax[0]
         out.append(sign * rng.uniform(ax[0] - 0.08 * span, ax[-1] + 0.08 * span, n))
     return tuple(out)

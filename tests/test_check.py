@@ -40,7 +40,7 @@ def _with_creep_offset(table, offset: float):
     t = copy.copy(table)
     F = table.F.copy()
     F[..., 0] += offset
-    t._pk = layout.pack(table.ty, table.roll, table.yaw, table.pose_values, table.pose_codes,
+    t._pk = layout.pack(table.ty_eff, table.roll, table.yaw, table.pose_values, table.pose_codes,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
                          table.G, table.kalker_log_ab, table.kalker_c)
     parts = layout.unpack(t._pk)
@@ -97,9 +97,9 @@ def test_injected_creep_error_is_detected_with_its_magnitude(table):
 
 def test_jump_cells_cover_the_flange_contact(table):
     cells = jump_cells(table)
-    assert cells.shape == (table.ty.size - 1, table.roll.size - 1, table.yaw.size - 1)
+    assert cells.shape == (table.ty_eff.size - 1, table.roll.size - 1, table.yaw.size - 1)
     # the two-point / flange contact of S1002 on UIC60 starts between 6 and 7 mm of shift
-    i = int(np.searchsorted(table.ty, 6.5e-3)) - 1
+    i = int(np.searchsorted(table.ty_eff, 6.5e-3)) - 1
     assert cells[i].all()
 
 

@@ -73,7 +73,7 @@ def _poses(table, rng, n):
         span = a[-1] - a[0]
         return rng.uniform(a[0] - 0.2 * span, a[-1] + 0.2 * span, n)  # some outside
 
-    return axis(table.ty), axis(table.roll), axis(table.yaw)
+    return axis(table.ty_eff), axis(table.roll), axis(table.yaw)
 
 
 def _forces_inputs(table, rng, n):
@@ -182,7 +182,7 @@ def _ref_geometry(table, ty, roll, yaw, right, nan_outside):
     """Per-pose fields (n, nslot, NFIELD), their scale (the blend of |value|), valid, outside."""
     if right:
         ty, roll, yaw = -ty, -roll, -yaw
-    axes = (table.ty, table.roll, table.yaw)
+    axes = (table.ty_eff, table.roll, table.yaw)
     cells = [_cell(a, x) for a, x in zip(axes, (ty, roll, yaw), strict=True)]
     outside = cells[0][2] | cells[1][2] | cells[2][2]
     with np.errstate(invalid="ignore"):  # an infinite field (a straight rail's radius) * 0
@@ -437,7 +437,7 @@ def test_hertz_reduced_creepages_fed_to_table_creep_give_the_forces(table, right
     boundary, as before, this was off by 8-18 % of mu N on spinning contacts."""
     rng = np.random.default_rng(7)
     n = 400
-    ty = rng.uniform(table.ty[0], table.ty[-1], n)
+    ty = rng.uniform(table.ty_eff[0], table.ty_eff[-1], n)
     zero = np.zeros(n)
     xi, eta, phi, mu, load = _forces_inputs(table, rng, n)
     mu = np.full_like(mu, 0.3)

@@ -59,11 +59,13 @@ def test_the_c_program_prints_the_tables_attributes_and_node_geometry(reader, tm
     assert lines["wheel"] == table.attrs["wheel"] == "SYNTH-W"
     assert lines["rail"] == table.attrs["rail"]
     assert float(lines["G"]) == table.G
-    assert lines["nodes"] == f"{table.ty.size} {table.roll.size} {table.yaw.size} slots " \
+    assert lines["nodes"] == f"{table.ty_eff.size} {table.roll.size} {table.yaw.size} slots " \
                              f"{table.nslot}"
-    ty, roll, yaw = (float(v) for v in lines["ty"].replace("roll", "").replace("yaw", "")
-                     .split())
-    assert (ty, roll, yaw) == (table.ty[node[0]], table.roll[node[1]], table.yaw[node[2]])
+    u, roll, yaw = (float(v) for v in lines["ty_eff"].replace("roll", "").replace("yaw", "")
+                    .split())
+    assert (u, roll, yaw) == (table.ty_eff[node[0]], table.roll[node[1]], table.yaw[node[2]])
+    assert float(lines["shear"]) == table.shear
+    assert float(lines["ty"]) == u - table.shear * roll  # the node's pose
     slot0 = lines["slot"].split()
     got = dict(zip(slot0[1::2], slot0[2::2], strict=True))
     values = table.pose_values[(*node, 0)]

@@ -95,7 +95,7 @@ def test_hdf5_dimension_scales_name_the_axes(tables):
         assert [d.label for d in gap.dims] == list(fmt.POSE_DIMS)
         assert [d[0].name for d in gap.dims] == [f"/pose/{n}" for n in fmt.POSE_DIMS]
         assert [d[0].name for d in F.dims] == [f"/creep/{n}" for n in fmt.CREEP_DIMS]
-        assert fh["pose/ty"].is_scale and fh["creep/component"].is_scale
+        assert fh["pose/ty_eff"].is_scale and fh["creep/component"].is_scale
         assert fh["kalker/c22"].dims[0][0].name == "/kalker/log_ab"  # its own log_ab
 
 
@@ -109,7 +109,7 @@ def test_xarray_sees_coordinates_in_both_formats(tables):
             creep = xr.open_dataset(tables[kind], engine=engine, group="creep")
         assert pose.gap.dims == fmt.POSE_DIMS, kind
         assert set(fmt.POSE_DIMS) <= set(pose.coords), kind
-        np.testing.assert_array_equal(pose.ty.values, open_table(tables[kind]).ty)
+        np.testing.assert_array_equal(pose.ty_eff.values, open_table(tables[kind]).ty_eff)
         assert list(creep.component.values) == list(fmt.CREEP_COMPONENTS), kind
         assert creep.F.sel(component="fy").dims == fmt.CREEP_DIMS[:4], kind
         assert pose.gap.attrs["units"] == "m", kind

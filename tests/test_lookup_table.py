@@ -130,6 +130,7 @@ def root_attrs():
         "fastsim": {"scheme": "none (analytic)", "nx": 0, "ny": 0},
         "sign_convention": "forces of the rail on the wheel (docs/CONVENTIONS.md)",
         "creep_scale": CREEP_SCALE,
+        "pose_shear": 0.0,
     }
 
 
@@ -144,7 +145,7 @@ def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, cr
     w = TableWriter.create(path, fmt=fmt_name, attrs=root_attrs())
     T, R, Y = np.meshgrid(TY, ROLL, YAW, indexing="ij")
     dims = fmt.POSE_DIMS
-    for name, ax in (("ty", TY), ("roll", ROLL), ("yaw", YAW)):
+    for name, ax in (("ty_eff", TY), ("roll", ROLL), ("yaw", YAW)):
         spec = fmt.POSE_COORDS[name]
         w.require_array(f"pose/{name}", ax.shape, "f8", ax.shape, spec.dims, spec.units,
                         spec.long_name)
@@ -445,7 +446,7 @@ def test_xarray_sees_named_dimensions(zarr_table):
     ds = xr.open_zarr(zarr_table, group="pose", consolidated=False)
     assert ds["gamma"].dims == fmt.POSE_DIMS
     assert ds["gamma"].attrs["units"] == "rad"
-    np.testing.assert_array_equal(ds["ty"].values, TY)
+    np.testing.assert_array_equal(ds["ty_eff"].values, TY)
     creep = xr.open_zarr(zarr_table, group="creep", consolidated=False)
     assert creep["F"].dims == fmt.CREEP_DIMS
     kalker = xr.open_zarr(zarr_table, group="kalker", consolidated=False)

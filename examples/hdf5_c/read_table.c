@@ -6,8 +6,10 @@
  *     h5cc -std=c99 -O2 examples/hdf5_c/read_table.c -o read_table
  *     ./read_table tables/S1002_UIC60.h5 ITY IROLL IYAW
  * (or cc ... $(pkg-config --cflags --libs hdf5)). ITY, IROLL, IYAW are 0-based node indices.
- * The pose fields are (ty, roll, yaw, slot) in C order: element [i][j][k][s] of
+ * The pose fields are (ty_eff, roll, yaw, slot) in C order: element [i][j][k][s] of
  * gap[nty][nroll][nyaw][nslot]; Fortran sees the same array as gap(nslot, nyaw, nroll, nty).
+ * The first axis is the sheared ty_eff = ty + pose_shear * roll (root attribute pose_shear,
+ * m/rad): node [i][j][k] is the pose ty = ty_eff[i] - pose_shear * roll[j].
  * Exit code 0, 1 on a wrong command line, 2 if the file is not a readable table.
  */
 #include <stdio.h>
@@ -82,8 +84,9 @@ int main(int argc, char **argv)
     long long version;
     signed char complete; /* int8: 1 = a complete table */
     char wheel[TEXT_MAX], rail[TEXT_MAX];
-    double G;
+    double G, shear;
     if (read_number(file, "/", "format_version", H5T_NATIVE_LLONG, &version) < 0
+        || read_number(file, "/", "pose_shear", H5T_NATIVE_DOUBLE, &shear) < 0
         || read_number(file, "/", "complete", H5T_NATIVE_SCHAR, &complete) < 0
         || read_text(file, "/", "wheel", wheel) < 0 || read_text(file, "/", "rail", rail) < 0
         || read_number(file, "/material", "G", H5T_NATIVE_DOUBLE, &G) < 0)
@@ -103,9 +106,9 @@ int main(int argc, char **argv)
     H5Sclose(space);
     H5Dclose(dset);
     if (rank != 4)
-        return fail("/pose/gap as (ty, roll, yaw, slot)");
+        return fail("/pose/gap as (ty_eff, roll, yaw, slot)");
 
-    hsize_t node[4] = {0, 0, 0, 0}; /* ty, roll, yaw, slot 0 */
+    hsize_t node[4] = {0, 0, 0, 0}; /* ty_eff, roll, yaw, slot 0 */
     for (int d = 0; d < 3; d++) {
         long v = strtol(argv[2 + d], NULL, 10);
         if (v < 0 || (hsize_t)v >= shape[d]) {
@@ -115,9 +118,9 @@ int main(int argc, char **argv)
         }
         node[d] = (hsize_t)v;
     }
-    double ty, roll, yaw, gap, gamma, r;
+    double ty_eff, roll, yaw, gap, gamma, r;
     unsigned char valid;
-    if (read_element(file, "/pose/ty", &node[0], H5T_NATIVE_DOUBLE, &ty) < 0
+    if (read_element(file, "/pose/ty_eff", &node[0], H5T_NATIVE_DOUBLE, &ty_eff) < 0
         || read_element(file, "/pose/roll", &node[1], H5T_NATIVE_DOUBLE, &roll) < 0
         || read_element(file, "/pose/yaw", &node[2], H5T_NATIVE_DOUBLE, &yaw) < 0
         || read_element(file, "/pose/valid", node, H5T_NATIVE_UCHAR, &valid) < 0
@@ -134,7 +137,9 @@ int main(int argc, char **argv)
     printf("nodes %llu %llu %llu slots %llu\n", (unsigned long long)shape[0],
            (unsigned long long)shape[1], (unsigned long long)shape[2],
            (unsigned long long)shape[3]);
-    printf("ty %.17g roll %.17g yaw %.17g\n", ty, roll, yaw);
+    printf("shear %.17g\n", shear);
+    printf("ty_eff %.17g roll %.17g yaw %.17g\n", ty_eff, roll, yaw);
+    printf("ty %.17g\n", ty_eff - shear * roll);
     printf("slot 0 valid %d gap %.17g gamma %.17g r %.17g\n", valid, gap, gamma, r);
     return 0;
 }

@@ -32,7 +32,9 @@ def is_quick(attrs: dict[str, Any]) -> bool:
 
     grids = attrs.get("grids") or {}
     pose = {k: asdict(getattr(QUICK_POSE, k)) for k in ("ty", "roll", "yaw")}
-    return grids.get("pose") == pose and grids.get("creep") == asdict(QUICK_CREEP)
+    stored = grids.get("pose") or {}
+    return ({k: stored.get(k) for k in pose} == pose
+            and grids.get("creep") == asdict(QUICK_CREEP))
 
 
 def targets(creep: dict, end_to_end: dict, quick: bool = False,

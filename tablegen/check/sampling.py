@@ -24,7 +24,18 @@ SPIN_RANGE = (1e-3, 3.0)  # |phi|, 1/m
 
 
 def _axes(table: Table) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return table.ty, table.roll, table.yaw
+    """The pose grid's axes (ty_eff, roll, yaw): cells and nodes are on these."""
+    return table.ty_eff, table.roll, table.yaw
+
+
+def _grid_to_pose(table: Table, u: np.ndarray, roll: np.ndarray) -> np.ndarray:
+    """ty (m) of the grid coordinates (ty_eff ``u``, ``roll``): u - shear roll."""
+    return u - table.shear * roll
+
+
+def _in_box(table: Table, ty: np.ndarray) -> np.ndarray:
+    lo, hi = table.ty_range
+    return (ty >= lo) & (ty <= hi)
 
 
 def jump_cells(table: Table, max_load: float = LOAD_RANGE[1]) -> np.ndarray:
@@ -76,33 +87,59 @@ def _cell_of(axis: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def near_jump(table: Table, cells: np.ndarray, ty, roll, yaw) -> np.ndarray:
-    idx = tuple(_cell_of(ax, v) for ax, v in zip(_axes(table), (ty, roll, yaw), strict=True))
+    """Whether the poses (ty, roll, yaw) lie in a cell of ``cells`` (`jump_cells`)."""
+    u = np.asarray(ty) + table.shear * np.asarray(roll)
+    idx = tuple(_cell_of(ax, v) for ax, v in zip(_axes(table), (u, roll, yaw), strict=True))
     return cells[idx]
 
 
 def uniform_poses(table: Table, rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
-    return tuple(rng.uniform(ax[0], ax[-1], n) for ax in _axes(table))
+    """``n`` poses uniform over the table's box (`lookup.Table.ty_range`, roll and yaw axes)."""
+    return (rng.uniform(*table.ty_range, n), rng.uniform(table.roll[0], table.roll[-1], n),
+            rng.uniform(table.yaw[0], table.yaw[-1], n))
+
+
+def _inside(table: Table, draw, n: int) -> tuple[np.ndarray, ...]:
+    """``n`` poses of ``draw(m)`` (grid coordinates u, roll, yaw) that lie in the box: draws
+    until it has them (a sheared grid's nodes and cells reach outside the box)."""
+    got: list[tuple[np.ndarray, ...]] = []
+    have = 0
+    for _ in range(64):
+        u, r, y = draw(2 * (n - have) + 16)
+        ty = _grid_to_pose(table, u, r)
+        keep = _in_box(table, ty)
+        got.append((ty[keep], r[keep], y[keep]))
+        have += int(keep.sum())
+        if have >= n:
+            break
+    return tuple(np.concatenate([g[d] for g in got])[:n] for d in range(3))
 
 
 def node_poses(table: Table, rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
-    return tuple(ax[rng.integers(0, ax.size, n)] for ax in _axes(table))
+    """``n`` random grid nodes inside the table's box, as poses (ty, roll, yaw)."""
+    return _inside(table, lambda m: tuple(ax[rng.integers(0, ax.size, m)]
+                                          for ax in _axes(table)), n)
 
 
 def jump_poses(table: Table, cells: np.ndarray, rng: np.random.Generator,
                 n: int) -> tuple[np.ndarray, ...]:
-    """``n`` poses uniform inside randomly chosen jump cells."""
+    """``n`` poses uniform inside randomly chosen jump cells, inside the table's box."""
     where = np.argwhere(cells)
     if where.size == 0 or n == 0:
         return tuple(np.empty(0) for _ in range(3))
-    pick = where[rng.integers(0, len(where), n)]
-    out = []
-    for d, ax in enumerate(_axes(table)):
-        i = pick[:, d]
-        if ax.size < 2:
-            out.append(np.full(n, ax[0]))
-        else:
-            out.append(ax[i] + rng.uniform(0.0, 1.0, n) * (ax[i + 1] - ax[i]))
-    return tuple(out)
+
+    def draw(m: int) -> tuple[np.ndarray, ...]:
+        pick = where[rng.integers(0, len(where), m)]
+        out = []
+        for d, ax in enumerate(_axes(table)):
+            i = pick[:, d]
+            if ax.size < 2:
+                out.append(np.full(m, ax[0]))
+            else:
+                out.append(ax[i] + rng.uniform(0.0, 1.0, m) * (ax[i + 1] - ax[i]))
+        return tuple(out)
+
+    return _inside(table, draw, n)
 
 
 def signed_log_uniform(rng: np.random.Generator, lo: float, hi: float, n: int) -> np.ndarray:

@@ -96,14 +96,16 @@ def _check_sha(ctx: click.Context, settings: dict, **profiles) -> None:
                 f"{kind}-sha256 from the file to build with it as it is now)")
 
 
+def _axis_text(a, scale: float) -> str:
+    return f"{a.start / scale:g}:{a.stop / scale:g}:{a.step / scale:g}"
+
+
 def _quick_help() -> str:
     """--quick's help, from the quick grids themselves."""
-    def ax(a, scale: float, unit: str) -> str:
-        return f"{a.start / scale:g}:{a.stop / scale:g}:{a.step / scale:g} {unit}"
-
     p, c = QUICK_POSE, QUICK_CREEP
-    return (f"coarse grids for smoke tests (seconds): ty {ax(p.ty, MM, 'mm')}, roll "
-            f"{ax(p.roll, MRAD, 'mrad')}, yaw {ax(p.yaw, MRAD, 'mrad')}; creep {c.n_ab} a/b x "
+    return (f"coarse grids for smoke tests (seconds): ty {_axis_text(p.ty, MM)} mm, roll "
+            f"{_axis_text(p.roll, MRAD)} mrad, yaw {_axis_text(p.yaw, MRAD)} mrad; creep "
+            f"{c.n_ab} a/b x "
             f"{c.n_s} x {c.n_t} x {c.n_sigma} (not the accuracy of the default table)")
 
 
@@ -134,9 +136,17 @@ _CONFIG_CHECKS = {  # the text options' parsers: a bad value in --config names f
 @click.option("--format", "fmt_name", type=click.Choice(["zarr", "hdf5"]), default=None,
               help="table container [default: the one --out's suffix names, else zarr]; a "
                    "suffix naming the other one is refused")
-@click.option("--ty", default=None, help="lateral shift MIN:MAX:STEP [mm] (default -12:12:0.2)")
-@click.option("--roll", default=None, help="roll MIN:MAX:STEP [mrad] (default -10:10:0.5)")
-@click.option("--yaw", default=None, help="yaw MIN:MAX:STEP [mrad] (default -20:20:5)")
+@click.option("--ty", default=None,
+              help=f"lateral shift MIN:MAX:STEP [mm] (default {_axis_text(DEFAULT_POSE.ty, MM)}): "
+                   "the box served; STEP is the step of the sheared axis ty_eff")
+@click.option("--roll", default=None,
+              help=f"roll MIN:MAX:STEP [mrad] (default {_axis_text(DEFAULT_POSE.roll, MRAD)})")
+@click.option("--yaw", default=None,
+              help=f"yaw MIN:MAX:STEP [mrad] (default {_axis_text(DEFAULT_POSE.yaw, MRAD)})")
+@click.option("--shear", type=click.FloatRange(-10, 10), default=None,
+              help="shear k of the pose grid [mm/mrad = m/rad]: its nodes lie on ty_eff = ty + "
+                   "k roll, along which the contact jumps run (k = r0) [default: the "
+                   "placement's r0; 0: a plain ty axis]")
 @placement_options
 @click.option("--young", type=click.FloatRange(1, 1e4), default=210.0, show_default=True,
               help="Young's modulus E of wheel and rail [GPa]")
@@ -177,7 +187,7 @@ _CONFIG_CHECKS = {  # the text options' parsers: a bad value in --config names f
 @click.option("--no-progress", is_flag=True, help="no progress bar")
 @click.pass_context
 def build_command(ctx, wheel, rail, config_file, print_config, out, fmt_name, ty, roll, yaw,
-                  inclination, gauge, flange_back, r0, young, poisson, fastsim_nx, fastsim_ny,
+                  shear, inclination, gauge, flange_back, r0, young, poisson, fastsim_nx, fastsim_ny,
                   creep_model, creep_grid, exact_nx, exact_ny, max_contacts, workers, scheduler,
                   resume, force, quick, no_progress):
     """Build the contact table of WHEEL on RAIL (profile names or files; or the wheel and
@@ -191,10 +201,12 @@ def build_command(ctx, wheel, rail, config_file, print_config, out, fmt_name, ty
     # Everything that can be refused is checked before the builder (and numba) is imported;
     # the errors (tablegen.errors.TablegenError) become one-line messages in tablegen.cli.
     base = QUICK_POSE if quick else DEFAULT_POSE
+    placement = make_placement(inclination, gauge, flange_back, r0)
     pose = PoseGrid(
         ty=parse_range(ty, "ty", MM) if ty else base.ty,
         roll=parse_range(roll, "roll", MRAD) if roll else base.roll,
         yaw=parse_range(yaw, "yaw", MRAD) if yaw else base.yaw,
+        shear=placement.r0 if shear is None else shear,
     )
     if wheel is None or rail is None:
         raise click.UsageError("missing WHEEL and RAIL: give them as arguments, or as wheel "
@@ -212,7 +224,6 @@ def build_command(ctx, wheel, rail, config_file, print_config, out, fmt_name, ty
     w = load(wheel, kind="wheel")
     r = load(rail, kind="rail")
     _check_sha(ctx, settings, wheel=w, rail=r)
-    placement = make_placement(inclination, gauge, flange_back, r0)
     if "gauge-depth" in settings:
         placement = dataclasses.replace(placement, gauge_depth=settings["gauge-depth"])
     if out is None:

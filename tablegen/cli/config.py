@@ -37,7 +37,7 @@ class ConfigFileError(TablegenError, ValueError):
 
 
 #: Keys that are `tablegen build` options (or its WHEEL, RAIL arguments), in its units.
-OPTION_KEYS = ("wheel", "rail", "quick", "ty", "roll", "yaw", "inclination", "gauge",
+OPTION_KEYS = ("wheel", "rail", "quick", "ty", "roll", "yaw", "shear", "inclination", "gauge",
                "flange-back", "r0", "young", "poisson", "creep-model", "creep-grid",
                "fastsim-nx", "fastsim-ny", "exact-nx", "exact-ny", "max-contacts")
 
@@ -275,6 +275,7 @@ def config_toml(description: Mapping[str, Any], title: str = "") -> str:
         ("ty", _string(_axis(grids["pose"]["ty"], MM)), "mm, MIN:MAX:STEP"),
         ("roll", _string(_axis(grids["pose"]["roll"], MRAD)), "mrad"),
         ("yaw", _string(_axis(grids["pose"]["yaw"], MRAD)), "mrad"),
+        ("shear", _float(grids["pose"]["shear"]), "mm/mrad: the grid's ty_eff = ty + shear roll"),
         ("inclination", _string(_inclination(float(pl["inclination"]))), "rail cant"),
         ("gauge", _float(pl["gauge"], MM), "mm"),
         ("flange-back", _float(pl["flange_back"], MM), "mm"),

@@ -108,7 +108,8 @@ class BuildConfig:
             "placement": asdict(self.placement),
             "material": {**asdict(self.material), "G": self.material.G},
             "grids": {
-                "pose": {k: asdict(getattr(pose, k)) for k in ("ty", "roll", "yaw")},
+                "pose": {**{k: asdict(getattr(pose, k)) for k in ("ty", "roll", "yaw")},
+                         "shear": pose.shear},
                 "creep": asdict(self.creep),
                 "wheelset_y_step": self.wheelset_y_step,
             },
@@ -484,7 +485,7 @@ def _store_creep(cache: Path, config: BuildConfig, work: Path) -> None:
 
 def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:
     pose = config.pose
-    ty, roll, yaw = pose.ty.values(), pose.roll.values(), pose.yaw.values()
+    roll, yaw = pose.roll.values(), pose.yaw.values()
     ax = config.creep.axes()
     tasks: list[tuple[str, Callable, tuple]] = []
     for i, lab in enumerate(ax["log_ab"]):
@@ -494,8 +495,8 @@ def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:
     for j, r in enumerate(roll):
         for k, w in enumerate(yaw):
             tasks.append((f"pose_{j:04d}_{k:04d}", pose_task,
-                          (config.wheel, config.rail, config.placement, config.material, ty,
-                           float(r), float(w), config.max_contacts)))
+                          (config.wheel, config.rail, config.placement, config.material,
+                           pose.ty_nodes(float(r)), float(r), float(w), config.max_contacts)))
     tasks.append(("wheelset", wheelset_task,
                   (config.wheel, config.rail, config.placement, _wheelset_y(config),
                    _amplitudes())))
@@ -593,7 +594,10 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
     """Gather the task results, assign slots, write a new table (replacing the incomplete one of
     the start), mark it complete."""
     pose = config.pose
-    axes = {"ty": pose.ty.values(), "roll": pose.roll.values(), "yaw": pose.yaw.values()}
+    shear = pose.shear
+    axes = {"ty_eff": pose.ty_eff().values(), "roll": pose.roll.values(),
+            "yaw": pose.yaw.values()}
+    grid_axes = (axes["ty_eff"], axes["roll"], axes["yaw"])
     nty, nr, nw = pose.shape
     mc = config.max_contacts
     raw = {k: np.full((nty, nr, nw, mc), np.nan) for k in fmt.POSE_FIELDS}
@@ -606,25 +610,28 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
                 dz[:, j, k] = z["dz"]
     geom = PairGeometry(config.wheel, config.rail, config.placement)
 
-    def probe(ty, roll, yaw):
-        r = geom.search_batch(ty, roll, yaw, mc)
+    # the slot tracking interpolates poses on the grid's axes (ty_eff, roll, yaw): the searches
+    # take ty = ty_eff - shear roll (linear, so a grid edge is a segment of poses)
+    def probe(ty_eff, roll, yaw):
+        r = geom.search_batch(ty_eff - shear * roll, roll, yaw, mc)
         return r["y_wheel"], r["y_rail"]
 
-    slots = assign_slots(raw["y_wheel"], raw["y_rail"], probe=probe,
-                         axes=(axes["ty"], axes["roll"], axes["yaw"]))
+    slots = assign_slots(raw["y_wheel"], raw["y_rail"], probe=probe, axes=grid_axes)
     nslots = int(slots.max()) + 1 if np.any(slots >= 0) else 1
 
     w = TableWriter.create(out, fmt=fmt_name, force=True,
                            attrs={**attrs, "grids": {**attrs["grids"], "nslots": nslots},
-                                  fmt.CREEP_SCALE_ATTR: config.creep.scale})
+                                  fmt.CREEP_SCALE_ATTR: config.creep.scale,
+                                  fmt.POSE_SHEAR_ATTR: shear})
     chunks = (min(nty, 64), min(nr, 4), min(nw, 4), nslots)
     for name, values in {**axes, "slot": np.arange(nslots)}.items():
         _put(w, fmt.pose_path(name), fmt.POSE_COORDS[name], values)
     slotted = {name: scatter_to_slots(raw[name], slots, nslots) for name in fmt.POSE_FIELDS}
     valid = np.isfinite(slotted["y_wheel"])
-    seeds, crossings = fold_seeds(slotted, valid, (axes["ty"], axes["roll"], axes["yaw"]),
-                                  lambda t, r, y: pose_contacts(config.wheel, config.rail, t, r,
-                                                                y, config.placement,
+    seeds, crossings = fold_seeds(slotted, valid, grid_axes,
+                                  lambda u, r, y: pose_contacts(config.wheel, config.rail,
+                                                                u - shear * r, r, y,
+                                                                config.placement,
                                                                 config.material, mc))
     fields = {k: v for k, v in slotted.items() if k != "margin"}
     continued = continue_slots(fields, valid, seeds=seeds)

@@ -102,15 +102,44 @@ def parse_range(text: str, name: str, scale: float) -> Axis:
 
 @dataclass(frozen=True)
 class PoseGrid:
-    """Pose axes: lateral shift ty (m), roll (rad), yaw (rad)."""
+    """Pose box and grid: lateral shift ty (m), roll (rad), yaw (rad), shear (m/rad).
+
+    The nodes lie on the sheared axis ty_eff = ty + shear roll (`lookup.format.POSE_SHEAR_ATTR`)
+    with ty's step, at ty.start + i step for whole i (so that the centred pose is a node when
+    ty's nodes hold it), over the range that holds the box [ty's first, last node] x roll x
+    yaw at every roll node: `ty_eff`. ``shear`` 0 is a plain ty axis.
+    """
 
     ty: Axis
     roll: Axis
     yaw: Axis
+    shear: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.shear):
+            raise GridError(f"pose shear {self.shear!r} m/rad is not finite")
+        if self.shear != 0.0 and self.ty.stop == self.ty.start and self.roll.stop > self.roll.start:
+            raise GridError("a single ty with a roll range: the sheared grid needs a ty step "
+                            "(give --ty MIN:MAX:STEP, or --shear 0 for a plain ty axis)")
+
+    def ty_eff(self) -> Axis:
+        """The first axis of the table, ty_eff = ty + shear roll (m), covering the box."""
+        ty, roll = self.ty.values(), self.roll.values()
+        if self.shear == 0.0 or ty.size == 1:
+            return Axis("ty_eff", ty[0], ty[-1], self.ty.step)
+        lo_k, hi_k = sorted((self.shear * roll[0], self.shear * roll[-1]))
+        step = self.ty.step
+        i0 = int(np.floor(lo_k / step + 1e-9))
+        i1 = ty.size - 1 + int(np.ceil(hi_k / step - 1e-9))
+        return Axis("ty_eff", ty[0] + i0 * step, ty[0] + i1 * step, step)
+
+    def ty_nodes(self, roll: float) -> np.ndarray:
+        """The ty (m) of the nodes of the roll line ``roll``: ty_eff - shear roll."""
+        return self.ty_eff().values() - self.shear * roll
 
     @property
     def shape(self) -> tuple[int, int, int]:
-        return (len(self.ty.values()), len(self.roll.values()), len(self.yaw.values()))
+        return (len(self.ty_eff().values()), len(self.roll.values()), len(self.yaw.values()))
 
     @property
     def size(self) -> int:
@@ -157,15 +186,20 @@ class CreepGrid:
         return self.n_ab * self.n_s * self.n_t * self.n_sigma
 
 
+DEFAULT_SHEAR = 0.46
+"""m/rad (= mm/mrad): the pose grid's default shear, the nominal rolling radius r0 of the
+default placement (`tablegen.contact.placement.Placement`; the CLI takes the placement's r0)."""
 DEFAULT_POSE = PoseGrid(
-    ty=Axis("ty", -12 * MM, 12 * MM, 0.2 * MM),
-    roll=Axis("roll", -10 * MRAD, 10 * MRAD, 0.5 * MRAD),
+    ty=Axis("ty", -12 * MM, 12 * MM, 0.075 * MM),
+    roll=Axis("roll", -10 * MRAD, 10 * MRAD, 1.0 * MRAD),
     yaw=Axis("yaw", -20 * MRAD, 20 * MRAD, 5 * MRAD),
+    shear=DEFAULT_SHEAR,
 )
 QUICK_POSE = PoseGrid(
     ty=Axis("ty", -9 * MM, 9 * MM, 1.0 * MM),
     roll=Axis("roll", -4 * MRAD, 4 * MRAD, 4 * MRAD),
     yaw=Axis("yaw", -10 * MRAD, 10 * MRAD, 10 * MRAD),
+    shear=DEFAULT_SHEAR,
 )
 DEFAULT_CREEP = CreepGrid()
 QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9)
