@@ -80,6 +80,7 @@ from lookup.layout import (
     K_C22,
     K_C23,
     KALKER_RECORD,
+    P_GAP,
     P_MARGIN,
     P_YC,
     RECORD_A,
@@ -433,6 +434,25 @@ def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
 
 
 @numba.njit(cache=True, inline="always")
+def _gaps_above_first_touch(bits, out):
+    """The valid slots' (``bits``) stored clearances -> gaps above the pose's first touch:
+    minus their minimum. The nodes hold gap - dz, smooth through a contact jump, where the gap
+    itself has a kink (its reference, the lowest contact, changes): interpolated, the kink cost
+    tens of um of gap, and the loads shared by a tread and a flange contact erred by 5 %."""
+    lowest = math.inf
+    rest = bits
+    while rest:
+        s = lowest_bit(rest)
+        rest &= rest - 1
+        lowest = min(lowest, out[s, P_GAP])
+    rest = bits
+    while rest:
+        s = lowest_bit(rest)
+        rest &= rest - 1
+        out[s, P_GAP] -= lowest
+
+
+@numba.njit(cache=True, inline="always")
 def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
     """`geometry_point` for the first ``nf`` fields of the pose ``located`` by `pose_locate`;
     the rows of invalid slots are set to NaN when ``fill``, else left as they are (the forces
@@ -463,6 +483,7 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
     if bits == 0 and best >= 0:  # no contact holds here: the one closest to holding
         bits = 1 << best
         _slot_values(pk, best, w, j, nf, right, out)
+    _gaps_above_first_touch(bits, out)
     nslot = out.shape[0]
     if fill:
         rest = ((1 << nslot) - 1) & ~bits

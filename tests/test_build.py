@@ -96,8 +96,11 @@ def test_kalker_group_spans_every_contact_and_holds_kalkers_coefficients(tiny_ta
 def test_node_values_equal_direct_path(tiny_table):
     """A table node holds exactly what the direct search/Hertz/Kalker returns at that pose."""
     arr = _arrays(tiny_table)
-    ty, roll, yaw = (arr[f"pose/{n}"] for n in ("ty", "roll", "yaw"))
-    i, j, k = 6, 0, 1  # ty = +4 mm, roll = -2 mrad, yaw = 10 mrad
+    u, roll, yaw = (arr[f"pose/{n}"] for n in ("ty_eff", "roll", "yaw"))
+    shear = fmt.read_root_attrs(tiny_table)["pose_shear"]
+    i, j, k = 7, 0, 1  # ty_eff = +4 mm, roll = -2 mrad, yaw = 10 mrad
+    ty = u - shear * roll[j]  # the roll line's poses: ty = ty_eff - shear roll = 4.92 mm at i
+    assert shear == TINY_POSE.shear > 0 and np.isclose(ty[i], 4.92e-3)
     w, r = load("S1002"), load("UIC60")
     # The builder's task is one ty line: the same call gives bit-identical values ...
     line = pose_contacts(w, r, ty, np.full(ty.size, roll[j]), np.full(ty.size, yaw[k]),
@@ -107,7 +110,9 @@ def test_node_values_equal_direct_path(tiny_table):
     for name in ("gap", "y_wheel", "gamma", "r", "a1", "b1", "k_hertz", "c11", "c23"):
         stored = arr[f"pose/{name}"][i, j, k]
         stored = np.sort(stored[arr["pose/valid"][i, j, k] == fmt.VALID_CONTACT])
-        for d, exact in ((line[name][i], True), (single[name][0], False)):
+        # the stored gap is the clearance gap - dz (smooth through the contact jumps)
+        dz = (line["dz"][i], single["dz"][0]) if name == "gap" else (0.0, 0.0)
+        for d, exact in ((line[name][i] - dz[0], True), (single[name][0] - dz[1], False)):
             d = np.sort(d[np.isfinite(d)])
             if exact:
                 assert np.array_equal(stored, d), name
@@ -234,7 +239,7 @@ def test_xarray_sees_named_dimensions(tiny_table):
     xr = pytest.importorskip("xarray")
     ds = xr.open_zarr(tiny_table, group="pose", consolidated=False)
     assert ds["gap"].dims == ("ty_eff", "roll", "yaw", "slot")
-    np.testing.assert_allclose(ds["ty_eff"].values, TINY_POSE.ty_eff().values())
+    np.testing.assert_allclose(ds["ty_eff"].values, TINY_POSE.ty_eff())
     assert ds["gap"].attrs["units"] == "m"
     creep = xr.open_zarr(tiny_table, group="creep", consolidated=False)
     assert creep["F"].dims == ("log_ab", "s", "t", "sigma", "component")

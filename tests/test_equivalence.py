@@ -73,7 +73,7 @@ def _poses(table, rng, n):
         span = a[-1] - a[0]
         return rng.uniform(a[0] - 0.2 * span, a[-1] + 0.2 * span, n)  # some outside
 
-    return axis(table.ty_eff), axis(table.roll), axis(table.yaw)
+    return axis(np.array(table.ty_range)), axis(table.roll), axis(table.yaw)
 
 
 def _forces_inputs(table, rng, n):
@@ -182,9 +182,12 @@ def _ref_geometry(table, ty, roll, yaw, right, nan_outside):
     """Per-pose fields (n, nslot, NFIELD), their scale (the blend of |value|), valid, outside."""
     if right:
         ty, roll, yaw = -ty, -roll, -yaw
+    lo, hi = table.ty_range  # the box's ty, then ty_eff = ty + shear roll at the clamped pose
+    out_ty = ~((ty >= lo) & (ty <= hi))
+    u = np.clip(ty, lo, hi) + table.shear * np.clip(roll, table.roll[0], table.roll[-1])
     axes = (table.ty_eff, table.roll, table.yaw)
-    cells = [_cell(a, x) for a, x in zip(axes, (ty, roll, yaw), strict=True)]
-    outside = cells[0][2] | cells[1][2] | cells[2][2]
+    cells = [_cell(a, x) for a, x in zip(axes, (u, roll, yaw), strict=True)]
+    outside = out_ty | cells[0][2] | cells[1][2] | cells[2][2]
     with np.errstate(invalid="ignore"):  # an infinite field (a straight rail's radius) * 0
         return _blend_corners(table, axes, cells, ty.size, right, nan_outside, outside)
 
@@ -221,6 +224,9 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
         valid[outside] = False
     fields = acc.copy()
     fields[~valid] = np.nan
+    g = POSE_FIELD_INDEX["gap"]  # the nodes hold clearances: gaps above the lowest valid slot
+    with np.errstate(invalid="ignore"):
+        fields[..., g] -= np.nanmin(np.where(valid, fields[..., g], np.inf), axis=1)[:, None]
     if right:
         fields[..., POSE_FIELD_INDEX["y_contact"]] *= -1.0
     return fields, mag, valid, outside
@@ -437,7 +443,7 @@ def test_hertz_reduced_creepages_fed_to_table_creep_give_the_forces(table, right
     boundary, as before, this was off by 8-18 % of mu N on spinning contacts."""
     rng = np.random.default_rng(7)
     n = 400
-    ty = rng.uniform(table.ty_eff[0], table.ty_eff[-1], n)
+    ty = rng.uniform(*table.ty_range, n)
     zero = np.zeros(n)
     xi, eta, phi, mu, load = _forces_inputs(table, rng, n)
     mu = np.full_like(mu, 0.3)

@@ -272,7 +272,7 @@ def test_a_consistent_declaration_larger_than_memory_is_refused(scratch):
     the declarations against the memory available, before any chunk is read."""
     path = scratch("zarr")
     manifest = fmt.read_root_attrs(path)["manifest"]
-    dims = {"ty": 100_000, "roll": 1000, "yaw": 10}
+    dims = {"ty_eff": 100_000, "roll": 1000, "yaw": 10}
     shapes = {}
     for name in manifest:
         spec = fmt.ARRAY_SPECS.get(name)
@@ -302,7 +302,7 @@ def test_one_element_chunks_of_a_large_array_are_refused(pristine, tmp_path):
     (path / "extra").mkdir()
     (path / "extra" / "zarr.json").write_text(
         '{"zarr_format": 3, "node_type": "group", "attributes": {}}')
-    doc = json.loads((path / "pose" / "ty" / "zarr.json").read_text())
+    doc = json.loads((path / "pose" / "ty_eff" / "zarr.json").read_text())
     n = 10_000_000
     doc.update(shape=[n], dimension_names=["x"],
                chunk_grid={"name": "regular", "configuration": {"chunk_shape": [1]}})
@@ -342,7 +342,7 @@ def test_too_many_slots_or_inconsistent_axes_are_refused(scratch):
     wrong = [shape[0] + 1, *shape[1:]]
     _edit_array_meta(path, "pose/a1", lambda d: d.update(shape=wrong))
     _set_manifest_shape(path, "pose/a1", wrong)
-    _opens_refused_fast(path, "along 'ty'")
+    _opens_refused_fast(path, "along 'ty_eff'")
 
 
 def test_crafted_hdf5_dataset_is_refused_without_a_memory_error(scratch):

@@ -63,8 +63,11 @@ def test_info_prints_the_metadata(quick_table):
     t = open_table(quick_table)
     assert t.info() in res.output
     assert "S1002" in res.output and "fastsim" in res.output
-    # the CLI's units: the quick grid (ty -9..9 mm by 1 mm, roll -4..4 mrad by 4), 1:40, GPa
-    assert "[-9, +9], step 1 mm" in res.output and "[-4, +4], step 4 mrad" in res.output
+    # the CLI's units: the quick grid (ty -9..9 mm by 1 mm, roll -4..4 mrad by 4), 1:40, GPa;
+    # its sheared axis ty_eff = ty + 0.46 roll widened by whole steps to hold the box
+    assert "ty_eff    23 nodes  [-11, +11], step 1 mm" in res.output
+    assert "served [-9.16, +9.16] mm (ty_eff = ty + 0.46 m/rad x roll)" in res.output
+    assert "[-4, +4], step 4 mrad" in res.output
     assert "gauge 1435 mm" in res.output and "inclination 1:40" in res.output
     assert "E 210 GPa" in res.output
 

@@ -48,7 +48,9 @@ def jump_cells(table: Table, max_load: float = LOAD_RANGE[1]) -> np.ndarray:
     the lowest one to ever touch are ignored: their appearance changes no force.
     """
     values, valid = table.pose_values, table.pose_valid
-    gap = np.where(valid, values[..., _field_index("gap")], np.inf)
+    gap = np.where(valid, values[..., _field_index("gap")], np.inf)  # clearances (gap - dz)
+    with np.errstate(invalid="ignore"):  # no contact at a node: inf - inf
+        gap = gap - gap.min(axis=-1, keepdims=True)  # the gaps above the node's first touch
     lowest = np.where(valid.any(axis=-1), np.argmin(gap, axis=-1), -1)
     k = np.take_along_axis(values[..., _field_index("k_hertz")],
                            np.maximum(lowest, 0)[..., None], axis=-1)[..., 0]

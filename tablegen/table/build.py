@@ -595,7 +595,7 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
     the start), mark it complete."""
     pose = config.pose
     shear = pose.shear
-    axes = {"ty_eff": pose.ty_eff().values(), "roll": pose.roll.values(),
+    axes = {"ty_eff": pose.ty_eff(), "roll": pose.roll.values(),
             "yaw": pose.yaw.values()}
     grid_axes = (axes["ty_eff"], axes["roll"], axes["yaw"])
     nty, nr, nw = pose.shape
@@ -608,6 +608,9 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
                 for name in fmt.POSE_FIELDS:
                     raw[name][:, j, k, :] = z[name]
                 dz[:, j, k] = z["dz"]
+    # the stored gap is the clearance gap - dz: smooth through a jump, where the gap above the
+    # lowest contact has a kink (lookup.interp subtracts the minimum over the valid slots)
+    raw["gap"] = raw["gap"] - dz[..., None]
     geom = PairGeometry(config.wheel, config.rail, config.placement)
 
     # the slot tracking interpolates poses on the grid's axes (ty_eff, roll, yaw): the searches
@@ -628,11 +631,12 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
         _put(w, fmt.pose_path(name), fmt.POSE_COORDS[name], values)
     slotted = {name: scatter_to_slots(raw[name], slots, nslots) for name in fmt.POSE_FIELDS}
     valid = np.isfinite(slotted["y_wheel"])
-    seeds, crossings = fold_seeds(slotted, valid, grid_axes,
-                                  lambda u, r, y: pose_contacts(config.wheel, config.rail,
-                                                                u - shear * r, r, y,
-                                                                config.placement,
-                                                                config.material, mc))
+    def contacts_at(u, r, y):
+        d = pose_contacts(config.wheel, config.rail, u - shear * r, r, y, config.placement,
+                          config.material, mc)
+        return {**d, "gap": d["gap"] - d["dz"][:, None]}  # the clearance, as stored
+
+    seeds, crossings = fold_seeds(slotted, valid, grid_axes, contacts_at)
     fields = {k: v for k, v in slotted.items() if k != "margin"}
     continued = continue_slots(fields, valid, seeds=seeds)
     # the stored margin: the signed distance to the fold (its zero where the search put it)

@@ -122,24 +122,25 @@ class PoseGrid:
             raise GridError("a single ty with a roll range: the sheared grid needs a ty step "
                             "(give --ty MIN:MAX:STEP, or --shear 0 for a plain ty axis)")
 
-    def ty_eff(self) -> Axis:
-        """The first axis of the table, ty_eff = ty + shear roll (m), covering the box."""
+    def ty_eff(self) -> np.ndarray:
+        """The first axis of the table, ty_eff = ty + shear roll (m), covering the box: ty's
+        nodes ty[0] + i step, extended by whole steps (the same nodes, bit for bit)."""
         ty, roll = self.ty.values(), self.roll.values()
         if self.shear == 0.0 or ty.size == 1:
-            return Axis("ty_eff", ty[0], ty[-1], self.ty.step)
+            return ty
         lo_k, hi_k = sorted((self.shear * roll[0], self.shear * roll[-1]))
         step = self.ty.step
         i0 = int(np.floor(lo_k / step + 1e-9))
         i1 = ty.size - 1 + int(np.ceil(hi_k / step - 1e-9))
-        return Axis("ty_eff", ty[0] + i0 * step, ty[0] + i1 * step, step)
+        return ty[0] + step * np.arange(i0, i1 + 1)
 
     def ty_nodes(self, roll: float) -> np.ndarray:
         """The ty (m) of the nodes of the roll line ``roll``: ty_eff - shear roll."""
-        return self.ty_eff().values() - self.shear * roll
+        return self.ty_eff() - self.shear * roll
 
     @property
     def shape(self) -> tuple[int, int, int]:
-        return (len(self.ty_eff().values()), len(self.roll.values()), len(self.yaw.values()))
+        return (self.ty_eff().size, len(self.roll.values()), len(self.yaw.values()))
 
     @property
     def size(self) -> int:
