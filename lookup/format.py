@@ -137,7 +137,9 @@ POSE_COORDS: dict[str, ArraySpec] = {
 #: The first `FORCES_NFIELD` are those `lookup.kernels.forces_point` reads (it interpolates
 #: only these; it takes c11, c22, c23 from the `KALKER_ARRAYS` at the interpolated a/b).
 POSE_FIELDS: dict[str, ArraySpec] = {
-    "gap": ArraySpec(POSE_DIMS, "m", "undeformed separation above the pose's first touch"),
+    "gap": ArraySpec(POSE_DIMS, "m", "clearance gap - dz: the undeformed separation above the "
+                     "pose's first touch minus pose/dz (smooth through contact jumps; the "
+                     "runtime subtracts the minimum over the pose's contacts)"),
     "gamma": ArraySpec(POSE_DIMS, "rad", "contact angle (tangent plane in the track y-z plane)"),
     "y_contact": ArraySpec(POSE_DIMS, "m", "contact point, lateral, pair/track frame"),
     "z_contact": ArraySpec(POSE_DIMS, "m", "contact point, vertical, pair/track frame"),
@@ -173,7 +175,8 @@ POSE_VALID = ArraySpec(POSE_DIMS, "1", "1 = this slot holds a contact at this po
                        "fields continued onto a pose without it (margin < 0)", "uint8",
                        ("no_contact", "contact", "continued"))
 VALID_NONE, VALID_CONTACT, VALID_CONTINUED = 0, 1, 2
-POSE_DZ = ArraySpec(("ty_eff", "roll", "yaw"), "m", "vertical wheelset centre position at first touch")
+POSE_DZ = ArraySpec(("ty_eff", "roll", "yaw"), "m",
+                    "vertical wheelset centre position at first touch")
 
 CREEP_DIMS: tuple[str, ...] = ("log_ab", "s", "t", "sigma", "component")
 CREEP_COORDS: dict[str, ArraySpec] = {

@@ -474,8 +474,9 @@ def layout_error(pk, n):
     inside the declared length, and the declared length <= n (what `table_ok` checks on every
     call: with the kernels' own clamping of indices and slot masks, `lookup.interp`, it keeps
     every read inside the block); and the values: counts and offsets integers, the ends and
-    steps of every axis finite and ordered, the pose shear and ty range finite (without them a kernel reads inside the block but
-    serves garbage). A table's integrity is `lookup.format`'s check at open.
+    steps of every axis finite and ordered, the pose shear and ty range finite (without them a
+    kernel reads inside the block but serves garbage). A table's integrity is
+    `lookup.format`'s check at open.
     """
     if not _head_ok(pk, n):
         return LAYOUT_VERSION if n >= HEADER and pk.shape[0] >= n and (

@@ -135,14 +135,15 @@ def root_attrs():
 
 
 def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, creep=None,
-                    kalker_log_ab=KALKER_LOG_AB):
+                    kalker_log_ab=KALKER_LOG_AB, shear=0.0):
     """Write the analytic table; returns the path.
 
     ``pose_override``: {field: f(slot, T, R, Y)} replacing analytic fields; ``creep``:
     (log_ab, s, t, sigma, F) replacing the analytic creep table; ``kalker_log_ab``: the
-    kalker/ nodes (c_ij of `kalker_fn` there)."""
+    kalker/ nodes (c_ij of `kalker_fn` there); ``shear``: the root attribute pose_shear (the
+    fields are functions of the grid coordinates (ty_eff, roll, yaw))."""
     pose_override = pose_override or {}
-    w = TableWriter.create(path, fmt=fmt_name, attrs=root_attrs())
+    w = TableWriter.create(path, fmt=fmt_name, attrs={**root_attrs(), "pose_shear": shear})
     T, R, Y = np.meshgrid(TY, ROLL, YAW, indexing="ij")
     dims = fmt.POSE_DIMS
     for name, ax in (("ty_eff", TY), ("roll", ROLL), ("yaw", YAW)):
@@ -457,3 +458,48 @@ def test_info_summarises_the_table(table):
     text = table.info()
     assert "SYNTH-W" in text and "SYNTH-R" in text
     assert f"{TY.size:>4} nodes" in text and "creep_scale c = 0.8" in text
+
+
+def test_gaps_are_exact_where_the_lowest_contact_changes_inside_a_cell(tmp_path):
+    """The nodes hold clearances (gap - dz), the runtime subtracts their minimum over the
+    served slots: two contacts whose clearances are linear in ty swap the lowest one at
+    ty = 6.5 mm, inside the cell [3, 10] mm, and every gap comes out exact (0 for the lowest).
+    Interpolating the min-relative gaps themselves (kinked at the swap) errs by 3.5 um there."""
+    a = 1e-3  # m of clearance per m of ty
+    clear = {"gap": lambda s, T, R, Y: a * T if s == 0 else a * (0.013 - T)}
+    table = open_table(write_synthetic(tmp_path / "t.zarr", pose_override=clear))
+    ty = np.linspace(0.0031, 0.0099, 69)
+    geo = table.geometry(ty, 0.0005, -0.003)
+    assert geo["valid"].all()
+    c0, c1 = a * ty, a * (0.013 - ty)
+    lowest = np.minimum(c0, c1)
+    np.testing.assert_allclose(geo["gap"][:, 0], c0 - lowest, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(geo["gap"][:, 1], c1 - lowest, rtol=0, atol=1e-15)
+    assert (geo["gap"].min(axis=1) == 0.0).all()
+    # what interpolating the min-relative gaps between the nodes 3 and 10 mm would give
+    t = (ty - 0.003) / 0.007
+    g0 = [a * x - min(a * x, a * (0.013 - x)) for x in (0.003, 0.01)]
+    kinked = (1 - t) * g0[0] + t * g0[1]
+    assert np.abs(kinked - (c0 - lowest)).max() > 3e-6
+
+
+def test_a_sheared_grid_serves_its_box_and_clamps_onto_it(tmp_path):
+    """pose_shear k: the first axis is ty_eff = ty + k roll. The box served is the largest ty
+    range inside the parallelogram (lookup.format.pose_box); a pose outside it is clamped onto
+    it (ty first) and flagged, or refused under outside='raise', naming ty."""
+    k = 0.5
+    table = open_table(write_synthetic(tmp_path / "t.zarr", shear=k))
+    lo, hi = TY[0] + k * ROLL[-1], TY[-1] - k * ROLL[-1]  # roll axis symmetric
+    assert table.shear == k and np.allclose(table.ty_range, (lo, hi), rtol=0, atol=1e-18)
+    # a node of the grid is the pose (ty_eff - k roll, roll, yaw): exact there
+    i, j, m = 3, 0, 2
+    ty = TY[i] - k * ROLL[j]
+    geo = table.geometry(ty, ROLL[j], YAW[m])
+    want = pose_field("gamma", 0, TY[i], ROLL[j], YAW[m])
+    np.testing.assert_allclose(geo["gamma"][0], want, rtol=1e-14)
+    inside = table.geometry(hi, ROLL[j], YAW[m], outside="clamp")
+    beyond = table.geometry(hi + 1e-3, ROLL[j], YAW[m], outside="clamp")
+    assert beyond["outside"] and not inside["outside"]
+    np.testing.assert_array_equal(beyond["gamma"], inside["gamma"])
+    with pytest.raises(OutsideTableError, match="ty = .* outside the table's"):
+        table.geometry(lo - 1e-4, 0.0, 0.0)

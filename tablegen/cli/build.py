@@ -187,9 +187,9 @@ _CONFIG_CHECKS = {  # the text options' parsers: a bad value in --config names f
 @click.option("--no-progress", is_flag=True, help="no progress bar")
 @click.pass_context
 def build_command(ctx, wheel, rail, config_file, print_config, out, fmt_name, ty, roll, yaw,
-                  shear, inclination, gauge, flange_back, r0, young, poisson, fastsim_nx, fastsim_ny,
-                  creep_model, creep_grid, exact_nx, exact_ny, max_contacts, workers, scheduler,
-                  resume, force, quick, no_progress):
+                  shear, inclination, gauge, flange_back, r0, young, poisson, fastsim_nx,
+                  fastsim_ny, creep_model, creep_grid, exact_nx, exact_ny, max_contacts, workers,
+                  scheduler, resume, force, quick, no_progress):
     """Build the contact table of WHEEL on RAIL (profile names or files; or the wheel and
     rail of --config).
 

@@ -5,18 +5,21 @@ SI inside (m, rad). The CLI gives ranges as ``MIN:MAX:STEP`` in mm (ty) and mrad
 
 Default pose grid (left wheel on the left rail; the right wheel reads the same table mirrored):
 
-- ``ty`` from −12 to +12 mm in 0.2 mm steps: the S1002/UIC60 flange contact sits at about
-  ±6.5 mm, and flange climbing starts well before 12 mm; the negative side serves the right
-  wheel (mirror) and the field-side running of the left one. 0.2 mm is finer than the contact
-  jumps' sensitivity to the gauge (a jump moves by half a gauge change).
-- ``roll`` from −10 to +10 mrad in 0.5 mrad steps: the rigid wheelset rolls by up to about
-  ±8 mrad in flange contact (Δr/2e), plus track cross-level irregularities of a few mrad. Roll is
-  about the wheelset centre, so 1 mrad also shifts the wheel laterally by ≈ r0 · 1 mrad = 0.46
-  mm: the 0.5 mrad step matches the 0.2 mm ty step (a 2 mrad step gave 11 mrad p99 contact
-  angle errors).
-- ``yaw`` from −20 to +20 mrad in 5 mrad steps: angles of attack in curves reach about
-  10–15 mrad; yaw moves the contact point off the axle plane smoothly (x_c ∝ ψ).
-
+- the box: ``ty`` from −12 to +12 mm (the S1002/UIC60 flange contact sits at about ±6.5 mm,
+  and flange climbing starts well before 12 mm; the negative side serves the right wheel
+  (mirror) and the field-side running of the left one), ``roll`` from −10 to +10 mrad (the
+  rigid wheelset rolls by up to about ±8 mrad in flange contact (Δr/2e), plus track
+  cross-level irregularities of a few mrad), ``yaw`` from −20 to +20 mrad (angles of attack in
+  curves reach about 10–15 mrad; yaw moves the contact point off the axle plane smoothly,
+  x_c ∝ ψ) by 5 mrad.
+- sheared: the nodes lie on ty_eff = ty + r0 roll (``shear`` = r0 = 0.46 m/rad). Roll is about
+  the wheelset centre, so rolling by φ moves the wheel over its rail by ≈ r0 φ: the contact
+  jumps and the flange root, where the fields change fastest, lie along lines of constant
+  ty + r0 roll. On a plain (ty, roll) grid they cross the cells diagonally and refining either
+  axis alone did not help (0.2 mm × 0.5 mrad: γ p99 2.1 mrad, b1 p99 5 %); on the sheared
+  grid the variation is nearly one-dimensional, the roll step can be 1 mrad and the ty_eff
+  step sets the accuracy: 0.075 mm gives γ p99 0.34 mrad, b1 p99 0.73 % (`tablegen check`,
+  2026-12-18) at 1.9× the nodes (ty_eff spans ±16.6 mm to hold the box at every roll).
 Default creep grid (normalised, profile independent): ln(a/b) over a/b ∈ [1/30, 30] (Kalker's
 table covers [0.1, 10], his slender-ellipse asymptotes the rest; S1002/UIC60 tread contacts
 reach a/b ≈ 0.07 near the centred position, the flange root a/b > 10); the creep coordinates of
