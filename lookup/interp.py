@@ -3,7 +3,8 @@
 * `locate`: the cell of a coordinate on an increasing axis (direct index on a uniform axis,
   else bisection), clamped and flagged outside.
 * pose fields (`pose_locate`, `pose_blend`): trilinear in (ty_eff, roll, yaw), per slot, with
-  the sheared ty_eff = ty + k roll (`lookup.format.POSE_SHEAR_ATTR`). Where a
+  the sheared ty_eff = ty + k roll (`lookup.format.POSE_SHEAR_ATTR`); the clearance (stored
+  gap) quadratic along yaw (`_yaw_bend`), then less its minimum over the served slots. Where a
   slot's contact exists at some corners of a cell only (it folds away or appears inside the
   cell), its fields are continued onto the other corners (`tablegen.table.slots.
   continue_slots`) and the slot is valid where its interpolated fold margin is >= 0 (or, where
@@ -434,6 +435,28 @@ def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
 
 
 @numba.njit(cache=True, inline="always")
+def _yaw_bend(pk, s, w, j, i2, s2, t2):
+    """The quadratic part along yaw of slot ``s``'s clearance, to add to its trilinear value:
+    -t2 (1 - t2)/2 times its second difference over the yaw nodes (i2 - 1, i2, i2 + 1), or
+    (i2, i2 + 1, i2 + 2) in the first cell, blended over the 4 (ty_eff, roll) corners of the
+    cell; 0 at the nodes (continuous), 0 where a node of the stencil holds nothing (NaN). On
+    a uniform yaw axis of 3 nodes or more (else the clearance is trilinear).
+
+    A yawed wheel's clearance is nearly quadratic in yaw (a flange flank's: -1.6 m/rad^2 on
+    S1002/UIC60, constant over +-20 mrad), which linear interpolation over 5 mrad missed by
+    up to 5 um: in two-point flange contact that shared the load wrongly by 2-5 % of N."""
+    step = int(pk[H_NSLOT]) * RECORD_A
+    o = int(pk[H_A]) + s * RECORD_A + P_GAP
+    back = s2 if i2 >= 1 else 0
+    bend = 0.0
+    for c in range(4):
+        b = o + (j[c] - back) * step
+        d2 = load(pk, b) - 2.0 * load(pk, b + s2 * step) + load(pk, b + 2 * s2 * step)
+        bend += (w[c] + w[c + 4]) * (d2 if d2 == d2 else 0.0)
+    return -0.5 * t2 * (1.0 - t2) * bend
+
+
+@numba.njit(cache=True, inline="always")
 def _gaps_above_first_touch(bits, out):
     """The valid slots' (``bits``) stored clearances -> gaps above the pose's first touch:
     minus their minimum. The nodes hold gap - dz, smooth through a contact jump, where the gap
@@ -483,6 +506,12 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
     if bits == 0 and best >= 0:  # no contact holds here: the one closest to holding
         bits = 1 << best
         _slot_values(pk, best, w, j, nf, right, out)
+    if int(pk[H_NYAW]) >= 3 and pk[H_INVH_YAW] > 0.0:  # (a uniform yaw axis: tablegen's)
+        rest = bits
+        while rest:
+            s = lowest_bit(rest)
+            rest &= rest - 1
+            out[s, P_GAP] += _yaw_bend(pk, s, w, j, i2, s2, t2)
     _gaps_above_first_touch(bits, out)
     nslot = out.shape[0]
     if fill:

@@ -224,7 +224,24 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
         valid[outside] = False
     fields = acc.copy()
     fields[~valid] = np.nan
-    g = POSE_FIELD_INDEX["gap"]  # the nodes hold clearances: gaps above the lowest valid slot
+    g = POSE_FIELD_INDEX["gap"]
+    yaw = axes[2]
+    if yaw.size >= 3 and layout.inv_step(yaw) > 0.0:  # the clearance quadratic along yaw
+        i2, t2 = cells[2][0], cells[2][1]
+        first = np.where(i2 >= 1, i2 - 1, 0)
+        bend = np.zeros((n, ns))
+        for c in np.ndindex(2, 2):
+            idx, w = [], np.ones(n)
+            for d in range(2):
+                i, t, _ = cells[d]
+                step = min(c[d], axes[d].size - 1)
+                idx.append(i + step)
+                w = w * (t if c[d] else 1.0 - t)
+            rows = [vals[idx[0], idx[1], first + m, :, g] for m in range(3)]
+            d2 = rows[0] - 2.0 * rows[1] + rows[2]
+            bend += w[:, None] * np.where(np.isnan(d2), 0.0, d2)
+        fields[..., g] += -0.5 * (t2 * (1.0 - t2))[:, None] * bend
+    # the nodes hold clearances: gaps above the lowest valid slot
     with np.errstate(invalid="ignore"):
         fields[..., g] -= np.nanmin(np.where(valid, fields[..., g], np.inf), axis=1)[:, None]
     if right:

@@ -503,3 +503,20 @@ def test_a_sheared_grid_serves_its_box_and_clamps_onto_it(tmp_path):
     np.testing.assert_array_equal(beyond["gamma"], inside["gamma"])
     with pytest.raises(OutsideTableError, match="ty = .* outside the table's"):
         table.geometry(lo - 1e-4, 0.0, 0.0)
+
+
+def test_a_clearance_quadratic_in_yaw_is_served_exactly(tmp_path):
+    """A yawed flange contact's clearance is nearly quadratic in yaw (-1.6 m/rad^2 on S1002/
+    UIC60): the runtime adds the yaw second difference's quadratic to the trilinear value, so
+    a quadratic is exact between the nodes, where the trilinear value missed it by q h^2/8
+    (25 um here)."""
+    q = -2.0  # m/rad^2
+    clear = {"gap": lambda s, T, R, Y: q * Y**2 + 3e-4 * R if s == 0 else 1e-4 + 1e-3 * T}
+    table = open_table(write_synthetic(tmp_path / "t.zarr", pose_override=clear))
+    yaw = np.linspace(-0.0099, 0.0099, 41)
+    T, R = 0.005, 0.0007
+    geo = table.geometry(T, R, yaw)
+    assert geo["valid"].all()
+    want = (1e-4 + 1e-3 * T) - (q * yaw**2 + 3e-4 * R)  # slot 1 above slot 0, the lowest
+    np.testing.assert_allclose(geo["gap"][:, 1], want, rtol=0, atol=1e-15)
+    assert (geo["gap"][:, 0] == 0.0).all()
