@@ -42,6 +42,7 @@ from lookup.layout import (
     CREEP_SIGMA_GHOSTS,
     H_A,
     H_B,
+    H_BEND,
     H_CELLS,
     H_F,
     H_FMAX,
@@ -435,24 +436,17 @@ def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
 
 
 @numba.njit(cache=True, inline="always")
-def _yaw_bend(pk, s, w, j, i2, s2, t2):
-    """The quadratic part along yaw of slot ``s``'s clearance, to add to its trilinear value:
-    -t2 (1 - t2)/2 times its second difference over the yaw nodes (i2 - 1, i2, i2 + 1), or
-    (i2, i2 + 1, i2 + 2) in the first cell, blended over the 4 (ty_eff, roll) corners of the
-    cell; 0 at the nodes (continuous), 0 where a node of the stencil holds nothing (NaN). On
-    a uniform yaw axis of 3 nodes or more (else the clearance is trilinear).
-
-    A yawed wheel's clearance is nearly quadratic in yaw (a flange flank's: -1.6 m/rad^2 on
-    S1002/UIC60, constant over +-20 mrad), which linear interpolation over 5 mrad missed by
-    up to 5 um: in two-point flange contact that shared the load wrongly by 2-5 % of N."""
-    step = int(pk[H_NSLOT]) * RECORD_A
-    o = int(pk[H_A]) + s * RECORD_A + P_GAP
-    back = s2 if i2 >= 1 else 0
-    bend = 0.0
-    for c in range(4):
-        b = o + (j[c] - back) * step
-        d2 = load(pk, b) - 2.0 * load(pk, b + s2 * step) + load(pk, b + 2 * s2 * step)
-        bend += (w[c] + w[c + 4]) * (d2 if d2 == d2 else 0.0)
+def _yaw_bend(pk, s, w, j, t2):
+    """The parabola along yaw of slot ``s``'s clearance, to add to its trilinear value:
+    -t2 (1 - t2)/2 times the yaw second difference of the cell (`lookup.layout.yaw_bends`,
+    held at its 4 lower-yaw corners), blended over the (ty_eff, roll) corners; 0 at the nodes
+    (continuous)."""
+    nslot = int(pk[H_NSLOT])
+    o = int(pk[H_BEND]) + s
+    bend = (((w[0] + w[4]) * load(pk, o + j[0] * nslot)
+             + (w[1] + w[5]) * load(pk, o + j[1] * nslot))
+            + ((w[2] + w[6]) * load(pk, o + j[2] * nslot)
+               + (w[3] + w[7]) * load(pk, o + j[3] * nslot)))
     return -0.5 * t2 * (1.0 - t2) * bend
 
 
@@ -506,12 +500,11 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
     if bits == 0 and best >= 0:  # no contact holds here: the one closest to holding
         bits = 1 << best
         _slot_values(pk, best, w, j, nf, right, out)
-    if int(pk[H_NYAW]) >= 3 and pk[H_INVH_YAW] > 0.0:  # (a uniform yaw axis: tablegen's)
-        rest = bits
-        while rest:
-            s = lowest_bit(rest)
-            rest &= rest - 1
-            out[s, P_GAP] += _yaw_bend(pk, s, w, j, i2, s2, t2)
+    rest = bits
+    while rest:
+        s = lowest_bit(rest)
+        rest &= rest - 1
+        out[s, P_GAP] += _yaw_bend(pk, s, w, j, t2)
     _gaps_above_first_touch(bits, out)
     nslot = out.shape[0]
     if fill:

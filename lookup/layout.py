@@ -17,6 +17,10 @@ each part on a 64-byte line):
                                     one 64-byte line), k_hertz = 0 where the slot holds
                                     neither a contact nor values continued from one
     pose records B [ty_eff, roll, yaw, slot, RECORD_B]    the other fields, zero-padded
+    yaw bends   [ty_eff, roll, yaw, slot]  the clearance's second difference along yaw for the
+                                    yaw cell above the node (`yaw_bends`): 2 MiB, read at a
+                                    cell's 4 lower-yaw corners (the stencil's third yaw row of
+                                    the records cost 30-50 ns more per contact)
     cell masks  [cty, croll, cyaw, 2]  bit s of word 0 set: slot s holds a contact at a corner
                                     of the cell (and values at all 8); of word 1: not at all 8
                                     corners (the query reads the slot's fold margin)
@@ -107,6 +111,7 @@ H_FMAX = 38  # the largest hypot(fx, fy) of the creep nodes held: the interpolan
 #: the pose grid's shear k (m/rad) and the ty range it serves (m): a query's ty is clamped to
 #: [H_TYLO, H_TYHI] (and flagged outside it), then located at ty + k roll on the ty_eff axis
 H_SHEAR, H_TYLO, H_TYHI = 39, 40, 41
+H_BEND = 42  # offset of the yaw bends of the clearance (`yaw_bends`)
 HEADER = 48
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
@@ -134,6 +139,28 @@ def inv_step(axis: np.ndarray) -> float:
     if np.all(np.abs(d - d[0]) <= 1e-12 * abs(d[0])):
         return float((axis.size - 1) / (axis[-1] - axis[0]))
     return 0.0
+
+
+def yaw_bends(gap: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Per node and slot, the second difference along yaw of the clearance (the stored gap,
+    (nty, nroll, nyaw, nslot), m) for the yaw cell above the node: over the yaw nodes (k - 1,
+    k, k + 1), or (0, 1, 2) for the first cell; 0 where a node of it holds nothing (NaN), on
+    the last yaw node, and on a yaw axis that is not uniform or has fewer than 3 nodes. The
+    runtime adds -t (1 - t)/2 times its bilinear blend over the cell's 4 (ty_eff, roll)
+    corners to the clearance (`lookup.interp`): a parabola along yaw is then exact.
+
+    A yawed wheel's clearance is nearly a parabola in yaw (a flange flank's: -1.6 m/rad^2 on
+    S1002/UIC60, constant over +-20 mrad), which linear interpolation over 5 mrad missed by
+    up to 5 um: in two-point flange contact that shared the load wrongly by 2-5 % of N."""
+    g = np.asarray(gap, dtype=np.float64)
+    out = np.zeros(g.shape)
+    n = g.shape[2]
+    if n < 3 or inv_step(np.asarray(yaw, dtype=np.float64)) == 0.0:
+        return out
+    d2 = g[:, :, :-2] - 2.0 * g[:, :, 1:-1] + g[:, :, 2:]  # centred at the nodes 1 .. n-2
+    out[:, :, 0] = d2[:, :, 0]  # the first cell: centred at node 1
+    out[:, :, 1:-1] = d2  # the cell above node k: centred at k
+    return np.where(np.isfinite(out), out, 0.0)
 
 
 def cell_masks(valid: np.ndarray) -> np.ndarray:
@@ -268,8 +295,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
                          f"got {kx.size} nodes (uniform: {kinv != 0.0}), {np.shape(kalker_c)}")
     kal = np.zeros((kx.size, KALKER_RECORD))
     kal[:, :len(KALKER_FIELDS)] = kalker_c
-    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), *axes[3:], i16.view(np.float64), kal]
-    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_LOG_AB, H_S, H_T, H_SIGMA, H_F, H_KC]
+    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), yaw_bends(values[..., P_GAP], axes[2]),
+             *axes[3:], i16.view(np.float64), kal]
+    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_BEND, H_LOG_AB, H_S, H_T, H_SIGMA, H_F,
+            H_KC]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
                                                                     nyaw, nslot, NFIELD)
@@ -319,12 +348,14 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
         "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
         "cells": tuple(max(m - 1, 1) for m in p3) + (CELL_WORDS,),
+        "bends": p3 + (n["slot"],),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
         "F_int16": (n["ab"], n["t"], n["s"] + CREEP_S_GHOSTS, n["sigma"] + CREEP_SIGMA_GHOSTS,
                     CREEP_NOUT),
         "kalker": (int(pk[H_NK]), KALKER_RECORD),
     }  # fmt: skip
     heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
+                 bends=H_BEND,
                  log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F_int16=H_F, kalker=H_KC)
     out = {}
     for name, shape in shapes.items():
@@ -408,7 +439,8 @@ def pose_spans_ok(pk):
             & _span(pk, H_TY, nty, length) & _span(pk, H_ROLL, nroll, length)
             & _span(pk, H_YAW, nyaw, length) & _span(pk, H_A, nodes * RECORD_A, length)
             & _span(pk, H_B, nodes * RECORD_B, length)
-            & _span(pk, H_CELLS, CELL_WORDS * cells, length))
+            & _span(pk, H_CELLS, CELL_WORDS * cells, length)
+            & _span(pk, H_BEND, nodes, length))
 
 
 @numba.njit(cache=True, inline="always")
@@ -482,7 +514,8 @@ def layout_error(pk, n):
         return LAYOUT_VERSION if n >= HEADER and pk.shape[0] >= n and (
             pk[H_VERSION] != PACK_VERSION or pk[H_NFIELD] != NFIELD) else LAYOUT_SHORT
     if not (pose_spans_ok(pk) and _values_ok(
-            pk, (H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS),
+            pk, (H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS,
+                 H_BEND),
             ((H_TY, H_NTY, H_INVH_TY), (H_ROLL, H_NROLL, H_INVH_ROLL),
              (H_YAW, H_NYAW, H_INVH_YAW))) and _box_ok(pk)):
         return LAYOUT_POSE

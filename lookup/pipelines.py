@@ -60,6 +60,7 @@ from lookup.layout import (
     CREEP_NOUT,
     H_A,
     H_B,
+    H_BEND,
     H_CELLS,
     H_NSLOT,
     NF_FORCES,
@@ -213,12 +214,18 @@ def _creep_prefetch_corners(pk, d0, d1, p):
 def _pose_prefetch_records(pk, cells, r, nf):
     """Prefetch the records at the 8 corners of the slots in the mask of the pose cell in entry
     ``r`` of the ring's ``cells`` (the mask is read from the cache after `_locate_ahead`): block
-    A, and block B too when ``nf`` > RECORD_A."""
+    A, and block B too when ``nf`` > RECORD_A; and the cell's yaw bends."""
     mask = cell_mask(pk, cells[r, _CELL_FLAT], 0)
     partial = cell_mask(pk, cells[r, _CELL_FLAT], 1) if mask else 0
     node, s0, s1, s2 = pose_steps(pk, cells[r, _CELL_I0], cells[r, _CELL_I1],
                                   cells[r, _CELL_I2])
     nslot = int(pk[H_NSLOT])
+    if mask:  # the yaw bends of the clearance at the 4 lower-yaw corners (all slots: one line)
+        b = int(pk[H_BEND]) + node * nslot
+        prefetch(pk, b)
+        prefetch(pk, b + s0 * nslot)
+        prefetch(pk, b + s1 * nslot)
+        prefetch(pk, b + (s0 + s1) * nslot)
     while mask:
         s = lowest_bit(mask)
         mask &= mask - 1
