@@ -24,8 +24,9 @@ def test_only_the_quick_grids_make_a_quick_table():
     assert not is_quick(attrs(DEFAULT_POSE, QUICK_CREEP))
     assert not is_quick(BuildConfig(wheel=load("S1002"), rail=load("UIC60"),
                                     pose=QUICK_POSE).describe())
-    assert QUICK_TARGETS.keys() == TARGETS.keys()
-    assert all(QUICK_TARGETS[k] > TARGETS[k] for k in TARGETS)
+    # a quick table is held to looser creep and end-to-end targets, and to none of issue 17's
+    assert QUICK_TARGETS.keys() < TARGETS.keys()
+    assert all(QUICK_TARGETS[k] > TARGETS[k] for k in QUICK_TARGETS)
 
 
 def test_check_of_a_quick_table_reports_the_quick_targets(tmp_path, quick_table):

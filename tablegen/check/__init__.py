@@ -198,6 +198,8 @@ def check_table(table: Table | str | os.PathLike, samples: int | None = None, se
     e2e, worst_e, samp_e = check_end_to_end(table, model, rng, *away, progress=progress)
     e2e_near, worst_en, samp_en = check_end_to_end(table, model, rng, *close, progress=progress,
                                                    section="near_jumps")
+    near = {"jump_cells": int(cells.sum()), "cells": int(cells.size), "pose": pose_near,
+            "end_to_end": e2e_near}
     return {
         "table": str(table.path),
         "build_identity": str(table.attrs.get("build_identity", "")),
@@ -209,9 +211,8 @@ def check_table(table: Table | str | os.PathLike, samples: int | None = None, se
         "creep": creep,
         "pose": pose,
         "end_to_end": e2e,
-        "near_jumps": {"jump_cells": int(cells.sum()), "cells": int(cells.size),
-                       "pose": pose_near, "end_to_end": e2e_near},
-        "targets": targets(creep, e2e, quick, table.creep_model == "exact"),
+        "near_jumps": near,
+        "targets": targets(creep, e2e, quick, table.creep_model == "exact", pose, near),
         "worst": worst_c + worst_p + worst_pn + worst_e + worst_en,
         "samples": {"creep": samp_c, "end_to_end": samp_e, "near_jumps": samp_en,
                     "pose": samp_p, "pose_near_jumps": samp_pn},

@@ -7,12 +7,19 @@ import os
 from pathlib import Path
 from typing import Any
 
-__all__ = ["EXACT_TARGETS", "QUICK_TARGETS", "TARGETS", "failures", "is_quick", "report",
-           "targets", "write_json"]
+__all__ = ["EXACT_TARGETS", "QUICK_TARGETS", "TARGETS", "TARGET_UNITS", "failures", "is_quick",
+           "report", "targets", "write_json"]
 
 #: Targets for the default table, fractions of mu N (Mz: of mu N sqrt(ab)).
 TARGETS = {"creep_p99": 0.001, "creep_max": 0.005, "creep_mz_p99": 0.005,
-           "end_to_end_p99": 0.003}
+           "end_to_end_p99": 0.003,
+           # issue 17: the pose table away from jumps (gamma in rad, b1 relative) and the
+           # forces near the contact jumps (per contact of mu N_k, of the wheel's mu N, N_k of N)
+           "pose_gamma_p99": 0.5e-3, "pose_b1_p99": 0.01,
+           "near_jumps_contact_p99": 0.03, "near_jumps_wheel_p99": 0.01,
+           "near_jumps_normal_p99": 0.01}
+#: Targets in a unit other than % (name -> (unit, factor from the stored value)).
+TARGET_UNITS = {"pose_gamma_p99": ("mrad", 1e3)}
 #: Targets for a `--quick` table (coarse grids, `tablegen.table.grid.QUICK_POSE` and
 #: `QUICK_CREEP`): what its check measured, with a margin (S1002/UIC60, the quick sample
 #: counts, seeds 0, 1, 2, 2026-12-18: creep p99 10.6-11.7 %, max 15-24 %, Mz p99 16-23 %,
@@ -37,11 +44,12 @@ def is_quick(attrs: dict[str, Any]) -> bool:
             and grids.get("creep") == asdict(QUICK_CREEP))
 
 
-def targets(creep: dict, end_to_end: dict, quick: bool = False,
-            exact: bool = False) -> dict[str, dict]:
+def targets(creep: dict, end_to_end: dict, quick: bool = False, exact: bool = False,
+            pose: dict | None = None, near: dict | None = None) -> dict[str, dict]:
     """{name: {"value", "target", "met"}} of the creep and end-to-end sections (away from
-    jumps), against `QUICK_TARGETS` for a quick table, `EXACT_TARGETS` for an exact-theory
-    one, else `TARGETS`."""
+    jumps) and, given, the pose section (away from jumps) and the near-jump section, against
+    `QUICK_TARGETS` for a quick table (creep and end to end only), `EXACT_TARGETS` for an
+    exact-theory one, else `TARGETS`."""
     goal = QUICK_TARGETS if quick else EXACT_TARGETS if exact else TARGETS
     values = {
         "creep_p99": creep["force"]["p99"],
@@ -49,9 +57,17 @@ def targets(creep: dict, end_to_end: dict, quick: bool = False,
         "creep_mz_p99": creep["mz"]["p99"],
         "end_to_end_p99": end_to_end["force"]["p99"],
     }
+    if pose is not None:
+        fields = pose["fields"]
+        values.update(pose_gamma_p99=fields["gamma"]["p99"], pose_b1_p99=fields["b1"]["p99"])
+    if near is not None:
+        e = near["end_to_end"]
+        values.update(near_jumps_contact_p99=e["force"]["p99"],
+                      near_jumps_wheel_p99=e["force_wheel"]["p99"],
+                      near_jumps_normal_p99=e["normal"]["p99"])
     return {k: {"value": v, "target": goal[k],
                 "met": None if v is None else bool(v <= goal[k])}
-            for k, v in values.items()}
+            for k, v in values.items() if k in goal}
 
 
 def failures(result: dict[str, Any], max_error: float) -> list[str]:
@@ -173,9 +189,10 @@ def report(result: dict[str, Any]) -> str:
         f"targets ({_kind(r)} table):",
     ]
     for name, t in r["targets"].items():
-        v = "n/a" if t["value"] is None else f"{100 * t['value']:.4f} %"
+        unit, f = TARGET_UNITS.get(name, ("%", 100.0))
+        v = "n/a" if t["value"] is None else f"{f * t['value']:.4f} {unit}"
         met = {True: "met", False: "NOT met", None: "n/a"}[t["met"]]
-        lines.append(f"  {name:<16s} {v:>12s}  target <= {100 * t['target']:g} %  {met}")
+        lines.append(f"  {name:<22s} {v:>14s}  target <= {f * t['target']:g} {unit}  {met}")
     lines.append("worst cases:")
     for w in r["worst"]:
         if w["section"] == "creep":
