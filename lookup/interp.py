@@ -353,10 +353,9 @@ def pose_locate(pk, ty, roll, yaw, right):
     oy = not (ty >= lo and ty <= hi)  # and NaN, which stays NaN below
     ty = lo if ty < lo else (hi if ty > hi else ty)
     ro = int(pk[H_ROLL])
-    r = roll
     first = load(pk, ro)
     last = load(pk, ro + nroll - 1)
-    r = first if r < first else (last if r > last else r)
+    r = first if roll < first else (last if roll > last else roll)  # (NaN stays NaN)
     i1, t1, o1 = locate(pk, ro, nroll, pk[H_INVH_ROLL], r)
     o1 = o1 or r != roll
     i0, t0, o0 = locate(pk, int(pk[H_TY]), nty, pk[H_INVH_TY], ty + pk[H_SHEAR] * r)

@@ -214,18 +214,17 @@ class Table:
 
     def _build(self, arrays: dict[str, np.ndarray], where: str) -> None:
         p, c = fmt.pose_path, fmt.creep_path
-        #: the first pose axis, ty_eff = ty + shear roll (m), and the shear (m/rad)
+        #: the first pose axis, ty_eff = ty + shear roll (m)
         self.ty_eff = _check_axis("pose/ty_eff", arrays[p("ty_eff")], where)
         self.roll = _check_axis("pose/roll", arrays[p("roll")], where)
         self.yaw = _check_axis("pose/yaw", arrays[p("yaw")], where)
+        #: the pose grid's shear (m/rad, root attribute pose_shear)
         self.shear = float(self.attrs[fmt.POSE_SHEAR_ATTR])
         #: (lo, hi): the ty range (m) served at every roll of the roll axis (`lookup.format.
-        #: pose_box`); the pose box is ty_range x roll axis x yaw axis
+        #: pose_box`); the pose box is ty_range x roll axis x yaw axis (an empty range is
+        #: refused by `lookup.layout.pack` below)
         self.ty_range = fmt.pose_box((self.ty_eff[0], self.ty_eff[-1]),
                                      (self.roll[0], self.roll[-1]), self.shear)
-        if not self.ty_range[0] <= self.ty_range[1]:
-            raise TableError(f"{where}: the pose grid serves no ty: ty_eff spans less than "
-                             f"pose_shear {self.shear:g} m/rad times the roll range")
         shape3 = (self.ty_eff.size, self.roll.size, self.yaw.size)
         valid = np.ascontiguousarray(arrays[p("valid")], dtype=np.uint8)
         if valid.ndim != 4 or valid.shape[:3] != shape3:

@@ -21,7 +21,7 @@ from tablegen.mechanics.direct import Material, pose_contacts
 from tablegen.mechanics.fastsim import fastsim_normalised
 from tablegen.profiles import load
 from tablegen.table.build import BuildConfig, BuildError, build
-from tablegen.table.grid import MM, MRAD, Axis, CreepGrid, PoseGrid
+from tablegen.table.grid import DEFAULT_POSE, MM, MRAD, QUICK_POSE, Axis, CreepGrid, PoseGrid
 
 TINY_POSE = PoseGrid(ty=Axis("ty", -8 * MM, 8 * MM, 2 * MM),
                      roll=Axis("roll", -2 * MRAD, 2 * MRAD, 2 * MRAD),
@@ -272,3 +272,21 @@ def test_cli_quick_build_and_bad_input(tmp_path):
     res = runner.invoke(main, ["build", "S1002", "UIC60", "--ty", "-10:10:0.0001",
                                "--roll", "-50:50:0.01", "--out", str(tmp_path / "z")])
     assert res.exit_code != 0 and "GiB" in res.output
+
+
+def test_the_sheared_axis_holds_the_box_at_every_roll_on_the_ty_nodes():
+    """PoseGrid.ty_eff extends ty's nodes by whole steps (the same doubles: the centred pose
+    stays a node) until ty_eff - shear roll covers the box at every roll node; the defaults'
+    shear is the default placement's r0."""
+    assert DEFAULT_POSE.shear == QUICK_POSE.shear == Placement().r0
+    for grid in (DEFAULT_POSE, QUICK_POSE, TINY_POSE):
+        u, ty = grid.ty_eff(), grid.ty.values()
+        i = int(np.flatnonzero(u == ty[0])[0])
+        assert np.array_equal(u[i:i + ty.size], ty)
+        assert np.allclose(np.diff(u), grid.ty.step, rtol=1e-9, atol=0)
+        for r in grid.roll.values():
+            nodes = grid.ty_nodes(float(r))
+            assert nodes[0] <= ty[0] + 1e-15 and nodes[-1] >= ty[-1] - 1e-15
+        # and no further than one step beyond the box at the extreme rolls
+        k = grid.shear * np.array([grid.roll.values()[0], grid.roll.values()[-1]])
+        assert u[0] > ty[0] + k.min() - grid.ty.step and u[-1] < ty[-1] + k.max() + grid.ty.step

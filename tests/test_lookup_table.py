@@ -520,3 +520,9 @@ def test_a_clearance_quadratic_in_yaw_is_served_exactly(tmp_path):
     want = (1e-4 + 1e-3 * T) - (q * yaw**2 + 3e-4 * R)  # slot 1 above slot 0, the lowest
     np.testing.assert_allclose(geo["gap"][:, 1], want, rtol=0, atol=1e-15)
     assert (geo["gap"][:, 0] == 0.0).all()
+
+
+def test_a_shear_that_leaves_no_ty_to_serve_is_refused(tmp_path):
+    """ty_eff spans 20 mm and the roll axis 4 mrad: a shear of 10 m/rad would need 40 mm."""
+    with pytest.raises(TableError, match="serves no ty"):
+        open_table(write_synthetic(tmp_path / "t.zarr", shear=10.0))

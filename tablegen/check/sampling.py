@@ -103,7 +103,8 @@ def uniform_poses(table: Table, rng: np.random.Generator, n: int) -> tuple[np.nd
 
 def _inside(table: Table, draw, n: int) -> tuple[np.ndarray, ...]:
     """``n`` poses of ``draw(m)`` (grid coordinates u, roll, yaw) that lie in the box: draws
-    until it has them (a sheared grid's nodes and cells reach outside the box)."""
+    until it has them, 64 rounds at most (a sheared grid's nodes and cells reach outside the
+    box; fewer poses only where almost none of the draws lie in it)."""
     got: list[tuple[np.ndarray, ...]] = []
     have = 0
     for _ in range(64):

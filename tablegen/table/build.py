@@ -631,6 +631,7 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
         _put(w, fmt.pose_path(name), fmt.POSE_COORDS[name], values)
     slotted = {name: scatter_to_slots(raw[name], slots, nslots) for name in fmt.POSE_FIELDS}
     valid = np.isfinite(slotted["y_wheel"])
+
     def contacts_at(u, r, y):
         d = pose_contacts(config.wheel, config.rail, u - shear * r, r, y, config.placement,
                           config.material, mc)

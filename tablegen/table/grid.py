@@ -20,6 +20,7 @@ Default pose grid (left wheel on the left rail; the right wheel reads the same t
   grid the variation is nearly one-dimensional, the roll step can be 1 mrad and the ty_eff
   step sets the accuracy: 0.075 mm gives γ p99 0.34 mrad, b1 p99 0.73 % (`tablegen check`,
   2026-12-18) at 1.9× the nodes (ty_eff spans ±16.6 mm to hold the box at every roll).
+
 Default creep grid (normalised, profile independent): ln(a/b) over a/b ∈ [1/30, 30] (Kalker's
 table covers [0.1, 10], his slender-ellipse asymptotes the rest; S1002/UIC60 tread contacts
 reach a/b ≈ 0.07 near the centred position, the flange root a/b > 10); the creep coordinates of
@@ -192,7 +193,9 @@ class CreepGrid:
 
 DEFAULT_SHEAR = 0.46
 """m/rad (= mm/mrad): the pose grid's default shear, the nominal rolling radius r0 of the
-default placement (`tablegen.contact.placement.Placement`; the CLI takes the placement's r0)."""
+default placement (`tablegen.contact.placement.Placement`; the CLI takes the placement's r0;
+a number here so that the CLI parses grids without importing scipy; tests/test_build.py holds
+it to Placement().r0)."""
 DEFAULT_POSE = PoseGrid(
     ty=Axis("ty", -12 * MM, 12 * MM, 0.075 * MM),
     roll=Axis("roll", -10 * MRAD, 10 * MRAD, 1.0 * MRAD),
