@@ -12,6 +12,7 @@ from click.testing import CliRunner
 from lookup import layout, open_table
 from tablegen.check import (
     POSE_ERROR_FIELDS,
+    TARGETS,
     CheckError,
     check_table,
     direct_model,
@@ -20,6 +21,8 @@ from tablegen.check import (
     stats,
     write_json,
 )
+from tablegen.check.report import report
+from tablegen.check.sections import SWEEP_AB, SWEEPS, check_sweeps
 from tablegen.cli import main
 
 STATS_KEYS = {"max", "p99", "median", "n"}
@@ -95,6 +98,41 @@ def test_injected_creep_error_is_detected_with_its_magnitude(table):
     assert failures(r, 0.005) and not failures({**r, "end_to_end": {"force": {"p99": 0.0}}}, 0.02)
 
 
+def test_creep_sweeps_follow_the_pure_creepage_curves(table):
+    """Section 1b along pure xi, eta, spin and eta with spin. Pure longitudinal and lateral
+    creep in reduced creepages do not depend on a/b (the similarity of FASTSIM: a/b enters
+    only with the spin), so their errors are the same at every a/b, to the int16 rounding; a
+    constant fx offset of the table shifts each pure-xi error by that offset (fy is 0 there in
+    both paths)."""
+    model = direct_model(table)
+    good, gs = check_sweeps(table, model, points=12)
+    assert good["a_over_b"] == list(SWEEP_AB) and good["sweeps"] == list(SWEEPS)
+    worst = np.array(good["max"])
+    assert worst.shape == (len(SWEEP_AB), len(SWEEPS)) and np.all(worst > 0)
+    assert good["force"]["max"] == pytest.approx(worst.max())
+    force, _ = _rounding(table)
+    assert np.ptp(worst[:, :2], axis=0).max() <= 2 * force
+    assert worst[:, 2].max() > 10 * worst[:, 0].max()  # the spin curve bends where xi's is flat
+    bad, bs = check_sweeps(_with_creep_offset(table, 0.01), model, points=12)
+    xi = np.array(gs["sweep"]) == "xi"
+    e_good, e_bad = np.array(gs["error"])[xi], np.array(bs["error"])[xi]
+    assert np.all(np.abs(e_bad - 0.01) <= e_good + 2 * force)
+    assert check_sweeps(table, model, points=0)[0]["force"]["n"] == 0
+
+
+def test_the_creep_sweeps_are_reported_and_judged(table):
+    r = check_table(table, samples=50, end_to_end_samples=0, seed=3, sweep_points=6)
+    w = r["creep_sweeps"]
+    assert w["points"] == 6 and len(r["samples"]["creep_sweeps"]["error"]) == 6 * 4 * 5
+    assert "creep sweeps (reduced creepage 0.01 to 10000, 6 points each)" in report(r)
+    assert "creep_sweeps_max" not in r["targets"]  # a quick table: creep and end to end only
+    assert TARGETS["creep_sweeps_max"] == 0.003
+    from tablegen.check.report import targets
+    t = targets(r["creep"], r["end_to_end"], sweeps=w)["creep_sweeps_max"]
+    assert t == {"value": w["force"]["max"], "target": 0.003,
+                 "met": w["force"]["max"] <= 0.003}
+
+
 def test_jump_cells_cover_the_flange_contact(table):
     cells = jump_cells(table)
     assert cells.shape == (table.ty_eff.size - 1, table.roll.size - 1, table.yaw.size - 1)
@@ -114,8 +152,8 @@ def test_json_schema(at_nodes, tmp_path):
     path = tmp_path / "check.json"
     write_json(at_nodes, path)
     r = json.loads(path.read_text())
-    assert {"creep", "pose", "end_to_end", "near_jumps", "worst", "table", "seconds",
-            "targets", "samples", "direct"} <= set(r)
+    assert {"creep", "creep_sweeps", "pose", "end_to_end", "near_jumps", "worst", "table",
+            "seconds", "targets", "samples", "direct"} <= set(r)
     assert set(r["creep"]["force"]) == STATS_KEYS
     assert set(r["pose"]["fields"]) == set(POSE_ERROR_FIELDS)
     assert set(r["end_to_end"]["force"]) == STATS_KEYS

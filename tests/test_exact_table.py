@@ -191,7 +191,7 @@ def test_check_of_an_exact_table_compares_with_the_exact_theory(exact_build):
     err = np.abs(np.stack([got.fx, got.fy, got.mz]) - np.stack(want))
     res = t.creep_resolution[:, None]  # not the float64 values themselves
     assert np.all(err <= res * (1 + 1e-9) + 1e-12) and err.max() > 0
-    r = check_table(t, samples=60, end_to_end_samples=2, seed=3, at_nodes=True)
+    r = check_table(t, samples=60, end_to_end_samples=2, seed=3, at_nodes=True, sweep_points=2)
     assert r["direct"]["creep_model"] == "exact" and r["direct"]["exact"] == {"nx": 40, "ny": 40}
     assert r["creep"]["model"] == "exact" and r["creep"]["vs_exact"] is None
     assert r["creep"]["force"]["n"] == 60

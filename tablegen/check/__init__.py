@@ -23,6 +23,10 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
    theory (at the table's nu, the exact solver's default grid) on the first ``exact_samples``
    of these samples (default 300: ~11 s on one core): ``vs_exact``, what a user gives up by
    choosing FASTSIM (FASTSIM's model error, with the table's interpolation error).
+   ``creep_sweeps`` (:func:`check_sweeps`): the same comparison along pure-creepage sweeps
+   (issue 18's creep curves: pure xi, pure eta, pure spin, eta with spin, reduced creepage
+   from 1e-2 to 1e4, i.e. from the linear regime to full sliding, at a/b = 0.1, 0.3, 1, 3,
+   10), its max per a/b and sweep.
 2. ``pose`` — the pose table alone, at poses uniform over the table's (ty, roll, yaw) box.
    Contacts are matched by position (|dy_wheel| + |dy_rail| <= ``MATCH_TOL``, nearest first);
    errors of the matched ones per field (``POSE_ERROR_FIELDS``), and the counts of contacts
@@ -52,6 +56,8 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
      "creep": {"model", "force": STATS, "mz": STATS, "seconds",
                "vs_exact": {"force": STATS, "mz": STATS, "n_samples", "nu",
                             "exact": {nx, ny}, "seconds"} (null for an exact table)},
+     "creep_sweeps": {"a_over_b": [...], "sweeps": [names], "max": [[per sweep] per a/b],
+                      "force": STATS, "points", "range", "seconds"},
      "pose": {"fields": {name: STATS + "unit"}, "n_poses", "n_direct", "n_table",
               "unmatched_direct", "unmatched_table", "poses_disagree", "seconds"},
      "end_to_end": {"force": STATS, "force_wheel": STATS, "normal": STATS, "n_poses",
@@ -67,7 +73,8 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
 with STATS = {"max", "p99", "median", "n"} (None when n = 0). ``worst`` lists the ten worst
 samples of each of creep, pose (by |d gamma|), end_to_end and near-jump end_to_end, with
 inputs in SI. ``samples`` holds the per-sample inputs and errors for the error maps of
-`tablegen.plots`: creep (a_over_b, s, sigma, error, mz_error); end_to_end and near_jumps per
+`tablegen.plots`: creep (a_over_b, s, sigma, error, mz_error); creep_sweeps (a_over_b,
+sweep, u, error); end_to_end and near_jumps per
 contact (ty, roll, yaw, error, matched: false for a contact in one path only); pose and
 pose_near_jumps per matched contact (ty, roll, yaw, gamma_error in rad, 4 significant digits)
 and ``one_path``: the poses with contacts in one path only (ty, roll, yaw, and the counts
@@ -103,11 +110,13 @@ from tablegen.check.sections import (
     EXACT_SAMPLES,
     MATCH_TOL,
     POSE_ERROR_FIELDS,
+    SWEEP_POINTS,
     CheckError,
     DirectModel,
     check_creep,
     check_end_to_end,
     check_pose,
+    check_sweeps,
     direct_model,
     stats,
 )
@@ -120,6 +129,8 @@ __all__ = [
     "POSE_ERROR_FIELDS",
     "QUICK_EXACT_SAMPLES",
     "QUICK_SAMPLES",
+    "QUICK_SWEEP_POINTS",
+    "SWEEP_POINTS",
     "EXACT_TARGETS",
     "QUICK_TARGETS",
     "TARGETS",
@@ -140,11 +151,14 @@ QUICK_SAMPLES = 800
 samples for stable statistics (its check takes about 15 s instead of minutes)"""
 QUICK_EXACT_SAMPLES = 50
 """creep samples of a `--quick` table also compared with the exact theory (`EXACT_SAMPLES`)"""
+QUICK_SWEEP_POINTS = 20
+"""points per creep sweep of a `--quick` table (`SWEEP_POINTS`)"""
 
 
 def check_table(table: Table | str | os.PathLike, samples: int | None = None, seed: int = 0,
                 end_to_end_samples: int | None = None, at_nodes: bool = False,
-                progress: bool = False, exact_samples: int | None = None) -> dict[str, Any]:
+                progress: bool = False, exact_samples: int | None = None,
+                sweep_points: int | None = None) -> dict[str, Any]:
     """Run sections 1–4 (module docstring) and return the result dict.
 
     ``samples``: creep and pose samples (default `DEFAULT_SAMPLES`, `QUICK_SAMPLES` for a
@@ -153,7 +167,9 @@ def check_table(table: Table | str | os.PathLike, samples: int | None = None, se
     ``end_to_end_samples // 4`` extra end-to-end samples inside jump cells; ``seed`` of the
     random generator; ``at_nodes``: sample grid nodes (self-consistency); ``exact_samples``:
     creep samples of a FASTSIM table also compared with the exact theory (default
-    `EXACT_SAMPLES`, `QUICK_EXACT_SAMPLES` for a quick table); ``progress``: each section's
+    `EXACT_SAMPLES`, `QUICK_EXACT_SAMPLES` for a quick table); ``sweep_points``: points per
+    creep sweep (default `SWEEP_POINTS`, `QUICK_SWEEP_POINTS` for a quick table; 0: none, an
+    exact table's sweeps cost ~36 ms per point and core); ``progress``: each section's
     progress on stderr (`tablegen.progress`). A quick table is compared against
     `QUICK_TARGETS` (``result["quick"]``), an exact-theory table against `EXACT_TARGETS`, any
     other against `TARGETS`.
@@ -166,6 +182,8 @@ def check_table(table: Table | str | os.PathLike, samples: int | None = None, se
         samples = QUICK_SAMPLES if quick else DEFAULT_SAMPLES
     if exact_samples is None:
         exact_samples = QUICK_EXACT_SAMPLES if quick else EXACT_SAMPLES
+    if sweep_points is None:
+        sweep_points = QUICK_SWEEP_POINTS if quick else SWEEP_POINTS
     if samples < 1:
         raise CheckError(f"samples must be >= 1, got {samples}")
     ne = samples // 4 if end_to_end_samples is None else int(end_to_end_samples)
@@ -177,6 +195,7 @@ def check_table(table: Table | str | os.PathLike, samples: int | None = None, se
 
     creep, worst_c, samp_c = check_creep(table, model, rng, samples, at_nodes, exact_samples,
                                          progress=progress)
+    sweeps, samp_s = check_sweeps(table, model, sweep_points, progress=progress)
 
     def poses(n: int) -> tuple[np.ndarray, ...]:
         return node_poses(table, rng, n) if at_nodes else uniform_poses(table, rng, n)
@@ -209,11 +228,12 @@ def check_table(table: Table | str | os.PathLike, samples: int | None = None, se
         "quick": quick,
         "direct": model.describe(),
         "creep": creep,
+        "creep_sweeps": sweeps,
         "pose": pose,
         "end_to_end": e2e,
         "near_jumps": near,
-        "targets": targets(creep, e2e, quick, table.creep_model == "exact", pose, near),
+        "targets": targets(creep, e2e, quick, table.creep_model == "exact", pose, near, sweeps),
         "worst": worst_c + worst_p + worst_pn + worst_e + worst_en,
-        "samples": {"creep": samp_c, "end_to_end": samp_e, "near_jumps": samp_en,
-                    "pose": samp_p, "pose_near_jumps": samp_pn},
+        "samples": {"creep": samp_c, "creep_sweeps": samp_s, "end_to_end": samp_e,
+                    "near_jumps": samp_en, "pose": samp_p, "pose_near_jumps": samp_pn},
     }

@@ -13,6 +13,8 @@ __all__ = ["EXACT_TARGETS", "QUICK_TARGETS", "TARGETS", "TARGET_UNITS", "failure
 #: Targets for the default table, fractions of mu N (Mz: of mu N sqrt(ab)).
 TARGETS = {"creep_p99": 0.001, "creep_max": 0.005, "creep_mz_p99": 0.005,
            "end_to_end_p99": 0.003,
+           # issue 18: the pure-creepage sweeps (creep curves), max over every point
+           "creep_sweeps_max": 0.003,
            # issue 17: the pose table away from jumps (gamma in rad, b1 relative) and the
            # forces near the contact jumps (per contact of mu N_k, of the wheel's mu N, N_k of N)
            "pose_gamma_p99": 0.5e-3, "pose_b1_p99": 0.01,
@@ -45,9 +47,11 @@ def is_quick(attrs: dict[str, Any]) -> bool:
 
 
 def targets(creep: dict, end_to_end: dict, quick: bool = False, exact: bool = False,
-            pose: dict | None = None, near: dict | None = None) -> dict[str, dict]:
+            pose: dict | None = None, near: dict | None = None,
+            sweeps: dict | None = None) -> dict[str, dict]:
     """{name: {"value", "target", "met"}} of the creep and end-to-end sections (away from
-    jumps) and, given, the pose section (away from jumps) and the near-jump section, against
+    jumps) and, given, the pose section (away from jumps), the near-jump section and the creep
+    sweeps, against
     `QUICK_TARGETS` for a quick table (creep and end to end only), `EXACT_TARGETS` for an
     exact-theory one, else `TARGETS`."""
     goal = QUICK_TARGETS if quick else EXACT_TARGETS if exact else TARGETS
@@ -60,6 +64,8 @@ def targets(creep: dict, end_to_end: dict, quick: bool = False, exact: bool = Fa
     if pose is not None:
         fields = pose["fields"]
         values.update(pose_gamma_p99=fields["gamma"]["p99"], pose_b1_p99=fields["b1"]["p99"])
+    if sweeps is not None:
+        values["creep_sweeps_max"] = sweeps["force"]["max"]
     if near is not None:
         e = near["end_to_end"]
         values.update(near_jumps_contact_p99=e["force"]["p99"],
@@ -135,6 +141,18 @@ def _e2e_lines(e: dict, title: str) -> list[str]:
     ]
 
 
+def _sweep_lines(w: dict | None) -> list[str]:
+    """The creep table along the pure-creepage sweeps: max |dF|/(mu N) per a/b and sweep."""
+    if not w or not w["a_over_b"]:
+        return []
+    lo, hi = w["range"]
+    head = "".join(f"{n:>10s}" for n in w["sweeps"])
+    return [f"creep sweeps (reduced creepage {lo:g} to {hi:g}, {w['points']} points each): "
+            f"max |dF|/(mu N) [%]", f"{'  a/b':<12s}{head}",
+            *(f"  {a:<10.3g}" + "".join(f"{100 * e:10.4f}" for e in row)
+              for a, row in zip(w["a_over_b"], w["max"], strict=True))]
+
+
 def _model(direct: dict) -> str:
     """The direct path's creep model in words."""
     if direct.get("creep_model") == "exact":
@@ -180,6 +198,7 @@ def report(result: dict[str, Any]) -> str:
         f"{'  |dF|/(mu N) [%]':<{_W}s}{_pct(r['creep']['force'])}",
         f"{'  |dMz|/(mu N sqrt(ab)) [%]':<{_W}s}{_pct(r['creep']['mz'])}",
         *_vs_exact_lines(r["creep"].get("vs_exact")),
+        *_sweep_lines(r.get("creep_sweeps")),
         *_pose_lines(r["pose"], "pose table, away from jumps"),
         *_e2e_lines(r["end_to_end"], "end to end, away from jumps"),
         f"near contact jumps ({r['near_jumps']['jump_cells']} of {r['near_jumps']['cells']} pose "

@@ -31,9 +31,10 @@ from tablegen.mechanics.direct import DirectForces, Material, contact_forces, po
 from tablegen.profiles import Profile, load
 from tablegen.progress import Progress
 
-__all__ = ["EXACT_SAMPLES", "MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "CheckError", "DirectModel",
-           "check_creep", "check_end_to_end", "check_pose", "compact", "direct_forces",
-           "direct_model", "stats", "vs_exact"]
+__all__ = ["EXACT_SAMPLES", "MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "SWEEP_AB", "SWEEP_POINTS",
+           "SWEEP_RANGE", "SWEEPS", "CheckError", "DirectModel", "check_creep", "check_end_to_end",
+           "check_pose", "check_sweeps", "compact", "direct_forces", "direct_model", "stats",
+           "vs_exact"]
 
 MATCH_TOL = 3.0e-3
 """m: largest |dy_wheel| + |dy_rail| for a table contact and a direct contact to be the same."""
@@ -205,6 +206,49 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
                                     uphi[:k], ab[:k], model.material.nu, progress)
                            if model.creep.name == "fastsim" and k > 0 else None)
     return summary, worst, samples
+
+
+SWEEP_AB = (0.1, 0.3, 1.0, 3.0, 10.0)
+"""ellipse ratios a/b of the pure-creepage sweeps (those inside the table's range are swept)"""
+SWEEP_RANGE = (1e-2, 1e4)
+"""reduced creepage u of the sweeps, from the linear regime to full sliding (-)"""
+SWEEP_POINTS = 80
+"""log-spaced points per sweep"""
+#: The sweeps: name -> the reduced creepages (ux, uy, uphi) at magnitude u (spin unweighted).
+SWEEPS = {"xi": (1.0, 0.0, 0.0), "eta": (0.0, 1.0, 0.0), "phi": (0.0, 0.0, 1.0),
+          "eta_phi": (0.0, 1.0, 1.0)}
+
+
+def check_sweeps(table: Table, model: DirectModel, points: int = SWEEP_POINTS,
+                 progress: bool = False) -> tuple[dict, dict]:
+    """Section 1b: the creep table along pure-creepage sweeps (issue 18's creep curves), table
+    vs the direct normalised forces of its own model: at each a/b of `SWEEP_AB` inside the
+    table's range, ``(ux, uy, uphi) = u * SWEEPS[name]`` for ``points`` values of u log-spaced
+    over `SWEEP_RANGE` (pure xi, pure eta, pure spin, eta with spin). Returns (summary,
+    samples): summary {"a_over_b": [...], "sweeps": [names], "max": [[max |dF|/(mu N) per
+    sweep] per a/b], "force": STATS of all points, "points", "range", "seconds"}; samples per
+    point (a_over_b, sweep, u, error)."""
+    t0 = time.perf_counter()
+    lo, hi = np.exp(table.log_ab[0]), np.exp(table.log_ab[-1])
+    abs_ = [a for a in SWEEP_AB if lo <= a <= hi] if points > 0 else []
+    u = np.geomspace(*SWEEP_RANGE, points)
+    names = list(SWEEPS)
+    ab = np.repeat(abs_, len(names) * points)
+    k = np.tile(np.repeat(np.arange(len(names)), points), len(abs_))
+    uu = np.tile(u, len(abs_) * len(names))
+    dirs = np.array([SWEEPS[n] for n in names])[k]
+    ux, uy, uphi = (uu * dirs[:, j] for j in range(3))
+    got = table.creep(ab, ux, uy, uphi)
+    with Progress(ab.size, "check creep sweeps", "points", progress) as bar:
+        fx, fy, _ = _in_chunks(model.creep.normalised, (ux, uy, uphi, ab), bar)
+    ef = np.hypot(got.fx - fx, got.fy - fy)
+    worst = ef.reshape(len(abs_), len(names), points).max(axis=2) if abs_ else np.zeros((0, 4))
+    summary = {"a_over_b": [float(a) for a in abs_], "sweeps": names, "max": worst.tolist(),
+               "force": stats(ef), "points": int(points), "range": list(SWEEP_RANGE),
+               "seconds": time.perf_counter() - t0}
+    samples = {"a_over_b": ab.tolist(), "sweep": [names[i] for i in k], "u": uu.tolist(),
+               "error": ef.tolist()}
+    return summary, samples
 
 
 def vs_exact(fx: np.ndarray, fy: np.ndarray, mz: np.ndarray, ux: np.ndarray, uy: np.ndarray,

@@ -53,6 +53,9 @@ EXIT_GATE_FAILED = 3
 @click.option("--exact-samples", type=click.IntRange(0, 1_000_000), default=None,
               help="creep samples of a FASTSIM table also compared with Kalker's exact theory "
                    "(~36 ms each and core; 0: none) [default: 300, 50 for a --quick table]")
+@click.option("--sweep-points", type=click.IntRange(0, 100_000), default=None,
+              help="points per pure-creepage sweep (pure xi, eta, spin, eta with spin at a/b "
+                   "0.1-10; 0: none) [default: 80, 20 for a --quick table]")
 @click.option("--at-nodes", is_flag=True,
               help="sample grid nodes instead (self-consistency of the build: pose errors 0)")
 @click.option("--json", "json_path", type=SafePath(path_type=Path), default=None,
@@ -64,8 +67,8 @@ EXIT_GATE_FAILED = 3
               help="gate [% of mu N]: exit 3 if the creep max or the end-to-end p99 away from "
                    "jumps exceeds it")
 @click.option("--no-progress", is_flag=True, help="no progress bar")
-def check_command(table, samples, end_to_end_samples, seed, exact_samples, at_nodes, json_path,
-                  plot_dir, max_error, no_progress):
+def check_command(table, samples, end_to_end_samples, seed, exact_samples, sweep_points,
+                  at_nodes, json_path, plot_dir, max_error, no_progress):
     """Accuracy of TABLE: table path (lookup) vs direct search + Hertz + Kalker + the table's
     creep model (FASTSIM or the exact theory).
 
@@ -85,7 +88,7 @@ def check_command(table, samples, end_to_end_samples, seed, exact_samples, at_no
     t = _open(table)
     result = check_table(t, samples=samples, seed=seed, end_to_end_samples=end_to_end_samples,
                          at_nodes=at_nodes, progress=not no_progress,
-                         exact_samples=exact_samples)
+                         exact_samples=exact_samples, sweep_points=sweep_points)
     click.echo(report(result))
     if json_path is not None:
         write_json(result, json_path)
