@@ -42,8 +42,9 @@ FORMAT_NAME = "wheelrail-table"
 #: The one statement of the format version (the writer writes it, `check_root_attrs` refuses
 #: any other). 2: the kalker/ group (c_ij over ln(a/b)) the forces read; 3: pose/margin and
 #: continued slots, native HDF5 attributes and dimension scales, zarr consolidated metadata,
-#: creep/component labels; 4: the sheared pose axis ty_eff = ty + pose_shear * roll.
-FORMAT_VERSION = 4
+#: creep/component labels; 4: the sheared pose axis ty_eff = ty + pose_shear * roll; 5: the
+#: continued values next to a fold hold the fields' linear part (the fold weights' input).
+FORMAT_VERSION = 5
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (

@@ -8,7 +8,10 @@
   slot's contact exists at some corners of a cell only (it folds away or appears inside the
   cell), its fields are continued onto the other corners (`tablegen.table.slots.
   continue_slots`) and the slot is valid where its interpolated fold margin is >= 0 (or, where
-  no slot is valid, the slot of largest margin). Values of two slots are never mixed, so two
+  no slot is valid, the slot of largest margin). Within `lookup.layout.FOLD_NEAR` grid steps
+  of a fold, where a contact's position, angle and Hertz fields move like the square root of
+  the distance to it, they are blended with the fold weights (`_fold_weights`: exact for
+  linear + beta sqrt(margin)). Values of two slots are never mixed, so two
   physical contacts are never blended. At nodes: exact. The 8-corner blends run on explicit
   vectors (`lookup._intrinsics.blend_rows`).
 * creep table (`creep_cell`, `creep_interp`): Catmull-Rom (cubic) along s and sigma, linear
@@ -40,6 +43,7 @@ from lookup.layout import (
     CREEP_NOUT,
     CREEP_S_GHOSTS,
     CREEP_SIGMA_GHOSTS,
+    FOLD_RESIDUAL,
     H_A,
     H_B,
     H_BEND,
@@ -400,11 +404,64 @@ def _corner_weights(node, s0, s1, s2, t0, t1, t2):
 
 
 @numba.njit(cache=True, inline="always")
-def _margin(pk, s, w, j):
-    """Slot ``s``'s fold margin (m^(2/3)) interpolated at the corners ``j`` with weights ``w``:
-    the contact exists where it is >= 0."""
+def _fold_weights(pk, s, w, j):
+    """Slot ``s``'s fold margin mu (grid steps) interpolated at the corners ``j`` with the
+    trilinear weights ``w`` (the contact exists where it is >= 0), and the fold weights of its
+    fields: ``w`` plus (rho_q - sum w rho) r / |r|^2, where rho = sqrt(max(mu, 0)) at the
+    corners and rho_q at the query, and r is the residual of the corners' rho from its
+    least-squares linear fit over the cell. They reproduce, like ``w``, every function linear
+    in the pose, and also sqrt(max(mu, 0)) where mu is linear: the shape of a contact's
+    position, angle and Hertz fields next to its fold, which folds at mu = 0 like
+    (distance)^(1/2) (`tablegen.table.slots.fold_seeds` continues them onto the corners beyond
+    the fold accordingly). ``w`` itself where rho is linear over the cell (|r|^2 < 1e-6)."""
     step = int(pk[H_NSLOT]) * RECORD_B
     o = int(pk[H_B]) + s * RECORD_B + (P_MARGIN - RECORD_A)
+    m0 = load(pk, o + j[0] * step)
+    m1 = load(pk, o + j[1] * step)
+    m2 = load(pk, o + j[2] * step)
+    m3 = load(pk, o + j[3] * step)
+    m4 = load(pk, o + j[4] * step)
+    m5 = load(pk, o + j[5] * step)
+    m6 = load(pk, o + j[6] * step)
+    m7 = load(pk, o + j[7] * step)
+    mu = (((w[0] * m0 + w[1] * m1) + (w[2] * m2 + w[3] * m3))
+          + ((w[4] * m4 + w[5] * m5) + (w[6] * m6 + w[7] * m7)))
+    r0 = math.sqrt(max(m0, 0.0))
+    r1 = math.sqrt(max(m1, 0.0))
+    r2 = math.sqrt(max(m2, 0.0))
+    r3 = math.sqrt(max(m3, 0.0))
+    r4 = math.sqrt(max(m4, 0.0))
+    r5 = math.sqrt(max(m5, 0.0))
+    r6 = math.sqrt(max(m6, 0.0))
+    r7 = math.sqrt(max(m7, 0.0))
+    # the linear fit over the cube's corners (corner c at bits (c & 1, c & 2, c & 4) along
+    # ty_eff, roll, yaw): the mean and the mean differences of opposite faces
+    mean = 0.125 * (((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)))
+    g0 = 0.125 * (((r1 - r0) + (r3 - r2)) + ((r5 - r4) + (r7 - r6)))
+    g1 = 0.125 * (((r2 - r0) + (r3 - r1)) + ((r6 - r4) + (r7 - r5)))
+    g2 = 0.125 * (((r4 - r0) + (r5 - r1)) + ((r6 - r2) + (r7 - r3)))
+    e0 = r0 - (mean - g0 - g1 - g2)
+    e1 = r1 - (mean + g0 - g1 - g2)
+    e2 = r2 - (mean - g0 + g1 - g2)
+    e3 = r3 - (mean + g0 + g1 - g2)
+    e4 = r4 - (mean - g0 - g1 + g2)
+    e5 = r5 - (mean + g0 - g1 + g2)
+    e6 = r6 - (mean - g0 + g1 + g2)
+    e7 = r7 - (mean + g0 + g1 + g2)
+    ee = (((e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3))
+          + ((e4 * e4 + e5 * e5) + (e6 * e6 + e7 * e7)))
+    if not ee >= FOLD_RESIDUAL:  # and NaN
+        return w, mu
+    blend = (((w[0] * r0 + w[1] * r1) + (w[2] * r2 + w[3] * r3))
+             + ((w[4] * r4 + w[5] * r5) + (w[6] * r6 + w[7] * r7)))
+    k = (math.sqrt(max(mu, 0.0)) - blend) / ee
+    return (w[0] + k * e0, w[1] + k * e1, w[2] + k * e2, w[3] + k * e3,
+            w[4] + k * e4, w[5] + k * e5, w[6] + k * e6, w[7] + k * e7), mu
+
+
+@numba.njit(cache=True, inline="always")
+def _corner_sum(pk, o, step, w, j):
+    """sum over the 8 corners of w pk[o + j step] (one field of one slot)."""
     return (((w[0] * load(pk, o + j[0] * step) + w[1] * load(pk, o + j[1] * step))
              + (w[2] * load(pk, o + j[2] * step) + w[3] * load(pk, o + j[3] * step)))
             + ((w[4] * load(pk, o + j[4] * step) + w[5] * load(pk, o + j[5] * step))
@@ -423,6 +480,18 @@ def _slot_values(pk, s, w, j, nf, right, out):
                      RECORD_A, nf - RECORD_A)
     if right:
         out[s, P_YC] = -out[s, P_YC]
+
+
+@numba.njit(cache=True, inline="always")
+def _fold_values(pk, s, w, ws, m, j, nf, right, out):
+    """`_slot_values` of a slot next to its fold: the fields with the fold weights ``ws``
+    (`_fold_weights`), but the clearance, smooth through the fold, with the trilinear ``w``,
+    and the margin ``m`` itself."""
+    _slot_values(pk, s, ws, j, nf, right, out)
+    nslot = int(pk[H_NSLOT])
+    out[s, P_GAP] = _corner_sum(pk, int(pk[H_A]) + s * RECORD_A + P_GAP, nslot * RECORD_A, w, j)
+    if nf > P_MARGIN:
+        out[s, P_MARGIN] = m
 
 
 @numba.njit(cache=True, inline="always")
@@ -488,17 +557,21 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
         s = lowest_bit(todo)
         todo &= todo - 1
         if (partial >> s) & 1:
-            m = _margin(pk, s, w, j)
+            ws, m = _fold_weights(pk, s, w, j)
             if not m >= 0.0:  # the contact folds away (or appears) inside the cell, not here
                 if m > best_m:
                     best_m = m
                     best = s
                 continue
+            bits |= 1 << s
+            _fold_values(pk, s, w, ws, m, j, nf, right, out)
+            continue
         bits |= 1 << s
         _slot_values(pk, s, w, j, nf, right, out)
     if bits == 0 and best >= 0:  # no contact holds here: the one closest to holding
         bits = 1 << best
-        _slot_values(pk, best, w, j, nf, right, out)
+        ws, m = _fold_weights(pk, best, w, j)
+        _fold_values(pk, best, w, ws, m, j, nf, right, out)
     rest = bits
     while rest:
         s = lowest_bit(rest)

@@ -23,7 +23,9 @@ each part on a 64-byte line):
                                     the records cost 30-50 ns more per contact)
     cell masks  [cty, croll, cyaw, 2]  bit s of word 0 set: slot s holds a contact at a corner
                                     of the cell (and values at all 8); of word 1: not at all 8
-                                    corners (the query reads the slot's fold margin)
+                                    corners, or within `FOLD_NEAR` of its fold at one (the
+                                    query reads the slot's fold margin: its validity, and the
+                                    fold weights of `lookup.interp`)
     creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`)
     creep F     [ab, t, s + 2, sigma + 5, 3]   (fx, fy, mz) on the folded domain, int16 fixed
                                     point (value = q * scale of its output, header words
@@ -92,7 +94,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 8
+PACK_VERSION = 9
 #: Header words (float64 each; counts and offsets are exact integers). The first pose axis
 #: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
@@ -117,8 +119,14 @@ assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
 RECORD_A, RECORD_B = NF_FORCES, -(-(NFIELD - NF_FORCES) // 4) * 4
 assert P_K < RECORD_A and NFIELD - RECORD_A <= RECORD_B and P_MARGIN >= RECORD_A
-#: Words per cell of the cell masks: the slots with a contact, those without one at a corner.
+#: Words per cell of the cell masks: the slots with a contact, those that read their fold margin.
 CELL_WORDS = 2
+#: Fold margin (grid steps) below which a slot's cell reads its margin and interpolates its
+#: fields with the fold weights (`lookup.interp`): there they move like sqrt(margin).
+FOLD_NEAR = 1.5
+#: Squared residual of sqrt(margin) from its linear fit over a cell below which the fold
+#: weights are the trilinear ones (sqrt(margin) is then linear there).
+FOLD_RESIDUAL = 1e-6
 #: Most slots a cell mask holds (bits of a float64 mantissa).
 MAX_SLOTS = 52
 #: Outputs per creep node (fx, fy, mz).
@@ -163,19 +171,24 @@ def yaw_bends(gap: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(out), out, 0.0)
 
 
-def cell_masks(valid: np.ndarray) -> np.ndarray:
+def cell_masks(valid: np.ndarray, margin: np.ndarray | None = None) -> np.ndarray:
     """Per cell of the pose grid, the two bit masks of the packed table's cell block.
 
     ``valid`` (nty, nroll, nyaw, nslot) uint8 codes (`lookup.format.VALID_CONTACT` = 1: a
-    contact, `VALID_CONTINUED` = 2: values continued from one, 0: nothing). Returns float64
+    contact, `VALID_CONTINUED` = 2: values continued from one, 0: nothing); ``margin`` the
+    slots' fold margins (grid steps, same shape; None: no fold is near). Returns float64
     (max(nty-1, 1), ..., 2) holding the integer masks (a length-one axis has one cell, its
-    node): word 0 the slots with a contact at one of the 8 corners, word 1 those of them
-    without a contact at all 8. Raises ValueError where a slot of word 0 has no values at a
-    corner (a table whose slots were not continued).
+    node): word 0 the slots with a contact at one of the 8 corners, word 1 those of them that
+    read their fold margin in the cell: without a contact at all 8 corners, or within
+    `FOLD_NEAR` steps of their fold at a corner (the fold weights of `lookup.interp`). Raises
+    ValueError where a slot of word 0 has no values at a corner (a table whose slots were not
+    continued).
     """
     v = np.asarray(valid)
     if v.shape[3] > MAX_SLOTS:
         raise ValueError(f"{v.shape[3]} slots: the packed table holds at most {MAX_SLOTS}")
+    near = np.zeros(v.shape, dtype=bool) if margin is None else (
+        np.abs(np.where(v != 0, margin, np.inf)) < FOLD_NEAR)
     some, every, held = v == 1, v == 1, v != 0
     for ax in range(3):
         if v.shape[ax] > 1:
@@ -188,12 +201,14 @@ def cell_masks(valid: np.ndarray) -> np.ndarray:
             every = lo & hi
             lo, hi = pair(held)
             held = lo & hi
+            lo, hi = pair(near)
+            near = lo | hi
     if np.any(some & ~held):
         raise ValueError("pose table: a slot holds a contact at a corner of a cell but no "
                          "values at another (its fields were not continued: rebuild the table)")
     bits = (1 << np.arange(v.shape[3], dtype=np.int64))
     return np.stack([(some.astype(np.int64) * bits).sum(axis=3),
-                     ((some & ~every).astype(np.int64) * bits).sum(axis=3)],
+                     ((some & (~every | near)).astype(np.int64) * bits).sum(axis=3)],
                     axis=-1).astype(np.float64)
 
 
@@ -295,7 +310,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
                          f"got {kx.size} nodes (uniform: {kinv != 0.0}), {np.shape(kalker_c)}")
     kal = np.zeros((kx.size, KALKER_RECORD))
     kal[:, :len(KALKER_FIELDS)] = kalker_c
-    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid), yaw_bends(values[..., P_GAP], axes[2]),
+    parts = [*axes[:3], rec_a, rec_b, cell_masks(valid, values[..., P_MARGIN]),
+             yaw_bends(values[..., P_GAP], axes[2]),
              *axes[3:], i16.view(np.float64), kal]
     keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_BEND, H_LOG_AB, H_S, H_T, H_SIGMA, H_F,
             H_KC]

@@ -200,22 +200,41 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
     pv = table.pose_valid
     ns = table.nslot
     held = vals[..., POSE_FIELD_INDEX["k_hertz"]] != 0.0
-    acc = np.zeros((n, ns, layout.NFIELD))
-    mag = np.zeros((n, ns, layout.NFIELD))
-    some = np.zeros((n, ns), dtype=bool)
-    every = np.ones((n, ns), dtype=bool)
+    corners, weights, ons, bits = [], [], [], []
     for c in np.ndindex(2, 2, 2):
         idx, w = [], np.ones(n)
         for d, (i, t, _) in enumerate(cells):
             step = min(c[d], axes[d].size - 1)
             idx.append(i + step)
             w = w * (t if c[d] else 1.0 - t)
-        on = pv[idx[0], idx[1], idx[2]]  # (n, nslot): a contact at this corner
-        v = np.where(held[idx[0], idx[1], idx[2]][..., None], vals[idx[0], idx[1], idx[2]], 0.0)
-        acc += w[:, None, None] * v
-        mag += w[:, None, None] * np.abs(v)
-        some |= on
-        every &= on
+        ons.append(pv[idx[0], idx[1], idx[2]])  # (n, nslot): a contact at this corner
+        corners.append(np.where(held[idx[0], idx[1], idx[2]][..., None],
+                                vals[idx[0], idx[1], idx[2]], 0.0))
+        weights.append(w)
+        bits.append(c)
+    V, W, ON = np.array(corners), np.array(weights), np.array(ons)  # (8, n, ...)
+    some, every = ON.any(axis=0), ON.all(axis=0)
+    acc = np.einsum("cn,cnsf->nsf", W, V)
+    mag = np.einsum("cn,cnsf->nsf", W, np.abs(V))
+    # the fold weights: in cells where a slot reads its margin (not a contact at every corner,
+    # or within FOLD_NEAR of its fold at one), w + (rho_q - sum w rho) r / |r|^2 with rho =
+    # sqrt(max(mu, 0)) and r its residual from the least-squares plane over the 8 corners
+    mu = V[..., POSE_FIELD_INDEX["margin"]]
+    fold = some & (~every | (np.abs(mu) < layout.FOLD_NEAR).any(axis=0))
+    rho = np.sqrt(np.clip(mu, 0.0, None))
+    D = np.column_stack([np.ones(8), np.array(bits, dtype=float)])
+    r = rho - np.einsum("ij,jns->ins", D @ np.linalg.pinv(D), rho)
+    rr = (r * r).sum(axis=0)
+    use = fold & (rr >= layout.FOLD_RESIDUAL)
+    k = np.where(use, (np.sqrt(np.clip(np.einsum("cn,cns->ns", W, mu), 0.0, None))
+                       - np.einsum("cn,cns->ns", W, rho)) / np.where(use, rr, 1.0), 0.0)
+    Wf = W[:, :, None] + k[None] * r  # (8, n, nslot)
+    folded = np.einsum("cns,cnsf->nsf", Wf, V)
+    folded_mag = np.einsum("cns,cnsf->nsf", np.abs(Wf), np.abs(V))  # its rounding's scale
+    for f in range(layout.NFIELD):
+        if f not in (POSE_FIELD_INDEX["gap"], POSE_FIELD_INDEX["margin"]):
+            acc[..., f] = np.where(use, folded[..., f], acc[..., f])
+            mag[..., f] = np.where(use, folded_mag[..., f], mag[..., f])
     margin = np.where(some, acc[..., POSE_FIELD_INDEX["margin"]], -np.inf)
     valid = some & (every | (margin >= 0.0))
     none = ~valid.any(axis=1) & some.any(axis=1)
@@ -440,11 +459,19 @@ def test_forces_kernel_agrees_with_a_numpy_reference(table, right):
         per[col] = np.nanmax(np.abs(want[:, :, col]), axis=1) + 1e-300
     a_max = np.nanmax(want[:, :, layout.O_A], axis=1) + 1e-300
     per[layout.O_MZ] = Ntot * a_max
-    for col in (layout.O_GAMMA, layout.O_XC, layout.O_YC, layout.O_ZC):
-        per[col] = np.abs(want[:, :, col]) + 1e-300
+    # next to a fold the fold weights (some negative) scale the rounding by sum |w| >= 1:
+    # positions and angles by the blend of their |value|, the rest by that of |k_hertz|
+    # (positive at every corner) over k_hertz itself
+    geo, gmag, _, _ = _ref_geometry(table, *poses, right, False)
+    for col, name in ((layout.O_GAMMA, "gamma"), (layout.O_XC, "x_contact"),
+                      (layout.O_YC, "y_contact"), (layout.O_ZC, "z_contact")):
+        per[col] = np.maximum(np.abs(want[:, :, col]), gmag[..., POSE_FIELD_INDEX[name]]) + 1e-300
+    k = POSE_FIELD_INDEX["k_hertz"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        amp = np.where(valid, np.maximum(gmag[..., k] / np.abs(geo[..., k]), 1.0), 1.0)
     for col, scale in per.items():
         sc = scale if scale.ndim == 2 else np.broadcast_to(scale[:, None], valid.shape)
-        _close(out[:, :, col][valid], want[:, :, col][valid], sc[valid])
+        _close(out[:, :, col][valid], want[:, :, col][valid], (sc * amp)[valid])
     assert np.isnan(out[~valid]).all()
     rscale = np.stack([Ntot] * 4 + [np.abs(wres[:, layout.R_APPROACH]) + 1e-300], axis=1)
     _close(res, wres, rscale)

@@ -169,3 +169,38 @@ def test_fold_distance_puts_the_zero_where_the_folds_cross_the_edges():
     for p, a, s, _, z in crossings:
         dp, da = d[(*p, s)], d[(*a, s)]
         assert abs(dp / (dp - da) - z) < 0.1
+
+
+def test_fold_seeds_continue_the_linear_part_of_a_square_root_field():
+    """A contact that exists for ty < 1.6 (nodes at ty = 0, 1, 2, 3): its angle is linear plus
+    0.05 sqrt(1.6 - ty), as a folding minimum's position and angle move. `fold_seeds` follows
+    it along the edge 1 -> 2 in sub-steps and seeds node 2 with the linear part continued
+    (0.14: what the fold weights of `lookup.interp` need beyond the fold), where a straight
+    line through the sub-steps would miss it by 0.007; the fold's place on the edge is 0.6."""
+    from tablegen.table.slots import fold_seeds
+
+    ty = np.arange(4.0)
+    axes = (ty, np.zeros(1), np.zeros(1))
+    fold = 1.6
+
+    def fields(t):
+        on = t < fold
+        d = np.sqrt(np.where(on, fold - t, np.nan))
+        return {"y_wheel": 1e-3 * d, "y_rail": -1e-3 * d, "gamma": 0.1 + 0.02 * t + 0.05 * d,
+                "margin": np.where(on, 0.01 * (fold - t), np.nan)}
+
+    def contacts_at(t, roll, yaw):
+        return {k: v[:, None] for k, v in fields(np.asarray(t, dtype=float)).items()}
+
+    present = (ty < fold)[:, None, None, None]
+    values = {k: v[:, None, None, None] for k, v in fields(ty).items()}
+    seeds, crossings = fold_seeds(values, present, axes, contacts_at)
+    assert [(c[0], c[1], c[4]) for c in crossings] == [((1, 0, 0), (2, 0, 0), c[4])
+                                                       for c in crossings]
+    assert abs(crossings[0][4] - 0.6) < 1e-9
+    np.testing.assert_allclose(seeds["gamma"][2, 0, 0, 0], 0.1 + 0.02 * 2, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(seeds["y_wheel"][2, 0, 0, 0], 0.0, rtol=0, atol=1e-12)
+    lam = np.arange(1, 20) / 32  # the sub-steps where the contact exists
+    g = fields(1.0 + lam)["gamma"] - fields(np.array([1.0]))["gamma"]
+    line = fields(np.array([1.0]))["gamma"][0] + np.sum(lam * g) / np.sum(lam * lam)
+    assert abs(line - 0.14) > 0.005

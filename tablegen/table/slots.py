@@ -258,6 +258,13 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
     return continued
 
 
+SQRT_FIELDS = ("gamma", "y_wheel", "y_rail", "y_contact", "z_contact", "x_contact", "r",
+               "k_hertz", "a1", "b1", "A", "B", "R_wheel", "R_rail", "a_over_b", "c11", "c22",
+               "c23")
+"""Fields that move like the square root of the distance to a fold near it: functions of the
+contact's place on the profiles, which moves so (every pose field but the clearance and the
+margin)."""
+
 FOLD_SUBSTEPS = 32
 """Sub-steps of a grid edge over which `fold_seeds` follows a contact towards its fold."""
 
@@ -276,9 +283,12 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     (ty, roll, yaw), (n, ncand) each, ``margin`` among them: `tablegen.mechanics.direct.
     fold_margin`). That margin, linear near the fold, gives the fold's place on the edge
     (extrapolated from the last two points where the contact exists, within the next
-    sub-step; half a sub-step past the last one where it does not fall); every other field
-    is continued by the line from the node that fits its values at the sub-steps best (least
-    squares: near the fold the fields move like the square root of the distance to it).
+    sub-step; half a sub-step past the last one where it does not fall). Near the fold the
+    fields move like the square root of the distance to it: each of `SQRT_FIELDS` is fitted
+    (least squares, through the node's value) by linear + beta sqrt(fold - lambda) over the
+    sub-steps, and continued by its linear part (what the runtime's fold weights reproduce
+    with the margin's square root, `lookup.interp._fold_weights`); the others (the clearance,
+    smooth through the fold) by the line from the node that fits them best.
     Returns (seeds, crossings): name -> (nty, nroll, nyaw, nslot) seeds of the fields other
     than ``margin``, NaN where there is none (several edges into one node: their mean); per
     edge (node with the contact, node without, slot, axis, the fold's place as a fraction of
@@ -339,8 +349,17 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
             for name in names:
                 v0 = values[name][at]
                 with np.errstate(invalid="ignore"):  # inf radii: NaN, not a seed
-                    slope = np.sum(x * (res[name][rows, cols] - v0)) / np.sum(x * x)
-                total[name][node] += v0 + slope
+                    dv = res[name][rows, cols] - v0
+                    if name in SQRT_FIELDS and x.size >= 2 and np.all(np.isfinite(dv)):
+                        # dv = c1 lam + beta (sqrt(zero - lam) - sqrt(zero)); the seed is the
+                        # linear part at the far node, v0 - beta sqrt(zero) + c1
+                        rho = np.sqrt(np.maximum(zero - x, 0.0)) - np.sqrt(zero)
+                        (c1, beta), *_ = np.linalg.lstsq(np.column_stack([x, rho]), dv,
+                                                         rcond=None)
+                        seed = v0 - beta * np.sqrt(zero) + c1
+                    else:
+                        seed = v0 + np.sum(x * dv) / np.sum(x * x)
+                total[name][node] += seed
                 count[name][node] += 1
     with np.errstate(invalid="ignore"):
         for name in names:
