@@ -157,6 +157,7 @@ def test_json_schema(at_nodes, tmp_path):
     assert set(r["creep"]["force"]) == STATS_KEYS
     assert set(r["pose"]["fields"]) == set(POSE_ERROR_FIELDS)
     assert set(r["end_to_end"]["force"]) == STATS_KEYS
+    assert set(r["end_to_end"]["force_loaded"]) == STATS_KEYS
     assert set(r["near_jumps"]) >= {"pose", "end_to_end", "jump_cells", "cells"}
     assert r["direct"]["fastsim"]["nx"] == open_table(r["table"]).attrs["fastsim"]["nx"]
     assert all({"section", "error", "inputs"} <= set(w) for w in r["worst"])
@@ -189,6 +190,8 @@ def test_end_to_end_on_tread_contacts(tread_table):
     # creep-table max is about 40 %), but never the ~100 % of a contact taken for another one
     assert 0 < e["force"]["median"] <= e["force"]["max"] < 0.5
     assert e["normal"]["max"] < 0.05
+    # one tread contact per wheel carries the whole wheel load: every contact counts as loaded
+    assert e["force_loaded"] == e["force"]
 
 
 def test_cli_max_error_gate(tread_table, tmp_path):

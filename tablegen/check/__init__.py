@@ -38,7 +38,10 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
    |(dFx, dFy)| / (mu N_k), N_k the larger of the two paths' loads of that contact; a loaded
    contact present in one path only counts with its whole force (``unmatched``).
    ``force_wheel``: the same |(dFx, dFy)| over mu N (N the wheel load: what a light contact's
-   error means for the wheel); ``normal``: |dN_k| / N. Contacts whose a/b lies outside the
+   error means for the wheel); ``force_loaded``: the per-contact error of the contacts that
+   carry at least ``LOADED_SHARE`` (1 %) of N in one of the paths (a contact of 70 N on a
+   100 kN wheel errs by tens of % of its own mu N_k while the wheel does not notice);
+   ``normal``: |dN_k| / N. Contacts whose a/b lies outside the
    creep table's range are clamped by the runtime: they are reported apart
    (``outside_creep_range``), not in the stats.
 4. ``near_jumps`` — sections 2 and 3 restricted to the pose-grid cells in which a contact jump
@@ -60,8 +63,8 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
                       "force": STATS, "points", "range", "seconds"},
      "pose": {"fields": {name: STATS + "unit"}, "n_poses", "n_direct", "n_table",
               "unmatched_direct", "unmatched_table", "poses_disagree", "seconds"},
-     "end_to_end": {"force": STATS, "force_wheel": STATS, "normal": STATS, "n_poses",
-                    "unmatched",
+     "end_to_end": {"force": STATS, "force_wheel": STATS, "force_loaded": STATS,
+                    "normal": STATS, "n_poses", "unmatched",
                     "outside_creep_range": STATS, "no_direct_contact", "seconds"},
      "near_jumps": {"jump_cells", "cells", "pose": {...as pose}, "end_to_end": {...}},
      "targets": {name: {"value", "target", "met"}} (QUICK_TARGETS for a quick table,

@@ -136,6 +136,7 @@ def _e2e_lines(e: dict, title: str) -> list[str]:
     return lines + [
         f"{'  |dF_k|/(mu N_k) per contact [%]':<{_W}s}{_pct(e['force'])}",
         f"{'  |dF_k|/(mu N), N the wheel load [%]':<{_W}s}{_pct(e['force_wheel'])}",
+        f"{'  |dF_k|/(mu N_k), contacts >= 1 % of N [%]':<{_W}s}{_pct(e['force_loaded'])}",
         f"{'  |dN_k|/N [%]':<{_W}s}{_pct(e['normal'])}",
         f"{'  a/b outside creep table, clamped [%]':<{_W}s}{_pct(e['outside_creep_range'])}",
     ]

@@ -31,10 +31,10 @@ from tablegen.mechanics.direct import DirectForces, Material, contact_forces, po
 from tablegen.profiles import Profile, load
 from tablegen.progress import Progress
 
-__all__ = ["EXACT_SAMPLES", "MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS", "SWEEP_AB", "SWEEP_POINTS",
-           "SWEEP_RANGE", "SWEEPS", "CheckError", "DirectModel", "check_creep", "check_end_to_end",
-           "check_pose", "check_sweeps", "compact", "direct_forces", "direct_model", "stats",
-           "vs_exact"]
+__all__ = ["EXACT_SAMPLES", "LOADED_SHARE", "MATCH_TOL", "NWORST", "POSE_ERROR_FIELDS",
+           "SWEEP_AB", "SWEEP_POINTS", "SWEEP_RANGE", "SWEEPS", "CheckError", "DirectModel",
+           "check_creep", "check_end_to_end", "check_pose", "check_sweeps", "compact",
+           "direct_forces", "direct_model", "stats", "vs_exact"]
 
 MATCH_TOL = 3.0e-3
 """m: largest |dy_wheel| + |dy_rail| for a table contact and a direct contact to be the same."""
@@ -56,6 +56,9 @@ POSE_ERROR_FIELDS: dict[str, tuple[str, bool]] = {
 }
 
 NWORST = 10
+LOADED_SHARE = 0.01
+"""Share of the wheel load from which a contact counts as loaded in ``force_loaded`` (the
+share below which issue 17 lets a contact exist in one path only)."""
 EXACT_SAMPLES = 300
 """creep samples of a FASTSIM table also compared with the exact theory (~36 ms each on one
 core: ~11 s on one core, half that on two threads)"""
@@ -364,7 +367,7 @@ def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
     eta = signed_log_uniform(rng, *CREEP_RANGE, n)
     phi = signed_log_uniform(rng, *SPIN_RANGE, n)
     ab_lo, ab_hi = math.exp(table.log_ab[0]), math.exp(table.log_ab[-1])
-    err, err_w, err_n, err_out, rows = [], [], [], [], []
+    err, err_w, err_n, err_l, err_out, rows = [], [], [], [], [], []
     unmatched = 0
     no_direct = 0
     if n:
@@ -409,6 +412,8 @@ def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
             err.append(e)
             err_w.append(e * max(Nd, Nt) / N[k])
             err_n.append(abs(Nt - Nd) / N[k])
+            if max(Nd, Nt) >= LOADED_SHARE * N[k]:
+                err_l.append(e)
             rows.append({"section": section, "error": e, "matched": i is not None and j is not None,
                          "inputs": {"ty": float(ty[k]), "roll": float(roll[k]),
                                     "yaw": float(yaw[k]), "N": float(N[k]), "mu": float(mu[k]),
@@ -423,6 +428,7 @@ def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
                "yaw": [r["inputs"]["yaw"] for r in rows], "error": err,
                "matched": [r["matched"] for r in rows]}
     summary = {"force": stats(e), "force_wheel": stats(np.array(err_w)),
+               "force_loaded": stats(np.array(err_l)),
                "normal": stats(np.array(err_n)), "n_poses": int(n),
                "unmatched": unmatched, "outside_creep_range": stats(np.array(err_out)),
                "no_direct_contact": no_direct, "seconds": time.perf_counter() - t0}
