@@ -192,6 +192,22 @@ def test_end_to_end_on_tread_contacts(tread_table):
     assert e["normal"]["max"] < 0.05
     # one tread contact per wheel carries the whole wheel load: every contact counts as loaded
     assert e["force_loaded"] == e["force"]
+    assert e["unmatched_loaded"] == 0
+
+
+def test_a_loaded_contact_in_one_path_only_misses_the_near_jump_target():
+    """Issue 17: no contact with >= 1 % of the wheel load in one path only; one is enough to
+    miss it, whatever the p99 values."""
+    from tablegen.check.report import targets
+
+    small = {"p99": 0.001, "max": 0.001}
+    creep = {"force": small, "mz": small}
+    near = {"end_to_end": {"force": small, "force_wheel": small, "normal": small,
+                           "unmatched_loaded": 0}}
+    assert targets(creep, {"force": small}, near=near)["near_jumps_one_path"]["met"]
+    near["end_to_end"]["unmatched_loaded"] = 1
+    t = targets(creep, {"force": small}, near=near)
+    assert not t["near_jumps_one_path"]["met"] and t["near_jumps_normal_p99"]["met"]
 
 
 def test_cli_max_error_gate(tread_table, tmp_path):

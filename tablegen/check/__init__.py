@@ -36,7 +36,8 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
    1e-3 .. 3 1/m with random signs (linear regime to full sliding), the same for each contact of
    the pose: `lookup.Table.forces` vs `tablegen.mechanics.direct.contact_forces`. Error per contact:
    |(dFx, dFy)| / (mu N_k), N_k the larger of the two paths' loads of that contact; a loaded
-   contact present in one path only counts with its whole force (``unmatched``).
+   contact present in one path only counts with its whole force (``unmatched``;
+   ``unmatched_loaded`` those of them carrying ``LOADED_SHARE`` of N or more).
    ``force_wheel``: the same |(dFx, dFy)| over mu N (N the wheel load: what a light contact's
    error means for the wheel); ``force_loaded``: the per-contact error of the contacts that
    carry at least ``LOADED_SHARE`` (1 %) of N in one of the paths (a contact of 70 N on a
@@ -64,7 +65,7 @@ Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
      "pose": {"fields": {name: STATS + "unit"}, "n_poses", "n_direct", "n_table",
               "unmatched_direct", "unmatched_table", "poses_disagree", "seconds"},
      "end_to_end": {"force": STATS, "force_wheel": STATS, "force_loaded": STATS,
-                    "normal": STATS, "n_poses", "unmatched",
+                    "normal": STATS, "n_poses", "unmatched", "unmatched_loaded",
                     "outside_creep_range": STATS, "no_direct_contact", "seconds"},
      "near_jumps": {"jump_cells", "cells", "pose": {...as pose}, "end_to_end": {...}},
      "targets": {name: {"value", "target", "met"}} (QUICK_TARGETS for a quick table,

@@ -19,9 +19,11 @@ TARGETS = {"creep_p99": 0.001, "creep_max": 0.005, "creep_mz_p99": 0.005,
            # forces near the contact jumps (per contact of mu N_k, of the wheel's mu N, N_k of N)
            "pose_gamma_p99": 0.5e-3, "pose_b1_p99": 0.01,
            "near_jumps_contact_p99": 0.03, "near_jumps_wheel_p99": 0.01,
-           "near_jumps_normal_p99": 0.01}
+           "near_jumps_normal_p99": 0.01,
+           # ... and no contact carrying >= 1 % of the wheel load in one path only
+           "near_jumps_one_path": 0}
 #: Targets in a unit other than % (name -> (unit, factor from the stored value)).
-TARGET_UNITS = {"pose_gamma_p99": ("mrad", 1e3)}
+TARGET_UNITS = {"pose_gamma_p99": ("mrad", 1e3), "near_jumps_one_path": ("contacts", 1)}
 #: Targets for a `--quick` table (coarse grids, `tablegen.table.grid.QUICK_POSE` and
 #: `QUICK_CREEP`): what its check measured, with a margin (S1002/UIC60, the quick sample
 #: counts, seeds 0, 1, 2, 2026-12-18: creep p99 10.6-11.7 %, max 15-24 %, Mz p99 16-23 %,
@@ -70,7 +72,8 @@ def targets(creep: dict, end_to_end: dict, quick: bool = False, exact: bool = Fa
         e = near["end_to_end"]
         values.update(near_jumps_contact_p99=e["force"]["p99"],
                       near_jumps_wheel_p99=e["force_wheel"]["p99"],
-                      near_jumps_normal_p99=e["normal"]["p99"])
+                      near_jumps_normal_p99=e["normal"]["p99"],
+                      near_jumps_one_path=e["unmatched_loaded"])
     return {k: {"value": v, "target": goal[k],
                 "met": None if v is None else bool(v <= goal[k])}
             for k, v in values.items() if k in goal}
@@ -130,7 +133,8 @@ def _pose_lines(p: dict, title: str) -> list[str]:
 
 def _e2e_lines(e: dict, title: str) -> list[str]:
     lines = [f"{title}: {e['n_poses']} poses, {e['unmatched']} loaded contacts in one path "
-             f"only, {e['no_direct_contact']} poses without a direct Hertzian contact"]
+             f"only ({e['unmatched_loaded']} of them with >= 1 % of N), "
+             f"{e['no_direct_contact']} poses without a direct Hertzian contact"]
     if not e["n_poses"]:
         return lines
     return lines + [
@@ -210,7 +214,8 @@ def report(result: dict[str, Any]) -> str:
     ]
     for name, t in r["targets"].items():
         unit, f = TARGET_UNITS.get(name, ("%", 100.0))
-        v = "n/a" if t["value"] is None else f"{f * t['value']:.4f} {unit}"
+        digits = 0 if unit == "contacts" else 4
+        v = "n/a" if t["value"] is None else f"{f * t['value']:.{digits}f} {unit}"
         met = {True: "met", False: "NOT met", None: "n/a"}[t["met"]]
         lines.append(f"  {name:<22s} {v:>14s}  target <= {f * t['target']:g} {unit}  {met}")
     lines.append("worst cases:")

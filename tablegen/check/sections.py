@@ -369,6 +369,7 @@ def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
     ab_lo, ab_hi = math.exp(table.log_ab[0]), math.exp(table.log_ab[-1])
     err, err_w, err_n, err_l, err_out, rows = [], [], [], [], [], []
     unmatched = 0
+    unmatched_loaded = 0  # of them carrying >= LOADED_SHARE of the wheel load
     no_direct = 0
     if n:
         res = table.forces(ty, roll, yaw, xi[:, None], eta[:, None], phi[:, None], mu[:, None],
@@ -406,6 +407,7 @@ def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
                 outside = outside or not (ab_lo <= r_ab <= ab_hi)
             if i is None or j is None:
                 unmatched += 1
+                unmatched_loaded += max(Nd, Nt) >= LOADED_SHARE * N[k]
             if outside:
                 err_out.append(e)
                 continue
@@ -430,7 +432,8 @@ def check_end_to_end(table: Table, model: DirectModel, rng: np.random.Generator,
     summary = {"force": stats(e), "force_wheel": stats(np.array(err_w)),
                "force_loaded": stats(np.array(err_l)),
                "normal": stats(np.array(err_n)), "n_poses": int(n),
-               "unmatched": unmatched, "outside_creep_range": stats(np.array(err_out)),
+               "unmatched": unmatched, "unmatched_loaded": int(unmatched_loaded),
+               "outside_creep_range": stats(np.array(err_out)),
                "no_direct_contact": no_direct, "seconds": time.perf_counter() - t0}
     return summary, worst, samples
 
