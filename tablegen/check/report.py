@@ -7,6 +7,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from tablegen.check.sections import LOADED_SHARE
+
 __all__ = ["EXACT_TARGETS", "QUICK_TARGETS", "TARGETS", "TARGET_UNITS", "failures", "is_quick",
            "report", "targets", "write_json"]
 
@@ -99,6 +101,7 @@ def write_json(result: dict[str, Any], path: str | os.PathLike) -> None:
 
 
 _W = 44  # label column of the printed report
+_SHARE = f"{100 * LOADED_SHARE:g} %"  # a loaded contact's share of the wheel load
 
 
 def _pct(s: dict) -> str:
@@ -133,14 +136,15 @@ def _pose_lines(p: dict, title: str) -> list[str]:
 
 def _e2e_lines(e: dict, title: str) -> list[str]:
     lines = [f"{title}: {e['n_poses']} poses, {e['unmatched']} loaded contacts in one path "
-             f"only ({e['unmatched_loaded']} of them with >= 1 % of N), "
+             f"only ({e['unmatched_loaded']} of them with >= {_SHARE} of N), "
              f"{e['no_direct_contact']} poses without a direct Hertzian contact"]
     if not e["n_poses"]:
         return lines
     return lines + [
         f"{'  |dF_k|/(mu N_k) per contact [%]':<{_W}s}{_pct(e['force'])}",
         f"{'  |dF_k|/(mu N), N the wheel load [%]':<{_W}s}{_pct(e['force_wheel'])}",
-        f"{'  |dF_k|/(mu N_k), contacts >= 1 % of N [%]':<{_W}s}{_pct(e['force_loaded'])}",
+        f"{f'  |dF_k|/(mu N_k), contacts >= {_SHARE} of N [%]':<{_W}s}"
+        f"{_pct(e['force_loaded'])}",
         f"{'  |dN_k|/N [%]':<{_W}s}{_pct(e['normal'])}",
         f"{'  a/b outside creep table, clamped [%]':<{_W}s}{_pct(e['outside_creep_range'])}",
     ]

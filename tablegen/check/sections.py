@@ -245,7 +245,8 @@ def check_sweeps(table: Table, model: DirectModel, points: int = SWEEP_POINTS,
     with Progress(ab.size, "check creep sweeps", "points", progress) as bar:
         fx, fy, _ = _in_chunks(model.creep.normalised, (ux, uy, uphi, ab), bar)
     ef = np.hypot(got.fx - fx, got.fy - fy)
-    worst = ef.reshape(len(abs_), len(names), points).max(axis=2) if abs_ else np.zeros((0, 4))
+    worst = (ef.reshape(len(abs_), len(names), points).max(axis=2) if abs_
+             else np.zeros((0, len(names))))
     summary = {"a_over_b": [float(a) for a in abs_], "sweeps": names, "max": worst.tolist(),
                "force": stats(ef), "points": int(points), "range": list(SWEEP_RANGE),
                "seconds": time.perf_counter() - t0}

@@ -19,6 +19,8 @@ from collections.abc import Callable
 import numpy as np
 from scipy import ndimage
 
+from lookup.format import POSE_FIELDS
+
 
 def _find(parent: np.ndarray, i: int) -> int:
     while parent[i] != i:
@@ -258,12 +260,10 @@ def continue_slots(values: dict[str, np.ndarray], present: np.ndarray,
     return continued
 
 
-SQRT_FIELDS = ("gamma", "y_wheel", "y_rail", "y_contact", "z_contact", "x_contact", "r",
-               "k_hertz", "a1", "b1", "A", "B", "R_wheel", "R_rail", "a_over_b", "c11", "c22",
-               "c23")
+SQRT_FIELDS = tuple(n for n in POSE_FIELDS if n not in ("gap", "margin"))
 """Fields that move like the square root of the distance to a fold near it: functions of the
 contact's place on the profiles, which moves so (every pose field but the clearance and the
-margin)."""
+margin: those the runtime blends with its fold weights, `lookup.interp._fold_values`)."""
 
 FOLD_SUBSTEPS = 32
 """Sub-steps of a grid edge over which `fold_seeds` follows a contact towards its fold."""
