@@ -43,8 +43,9 @@ FORMAT_NAME = "wheelrail-table"
 #: any other). 2: the kalker/ group (c_ij over ln(a/b)) the forces read; 3: pose/margin and
 #: continued slots, native HDF5 attributes and dimension scales, zarr consolidated metadata,
 #: creep/component labels; 4: the sheared pose axis ty_eff = ty + pose_shear * roll; 5: the
-#: continued values next to a fold hold the fields' linear part (the fold weights' input).
-FORMAT_VERSION = 5
+#: continued values next to a fold hold the fields' linear part (the fold weights' input); 6: the
+#: creep table's spin weight (a/b)^q above a/b = 1, root attribute creep_spin_exponent.
+FORMAT_VERSION = 6
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -63,6 +64,7 @@ REQUIRED_ATTRS: tuple[str, ...] = (
     "sign_convention",
     "units",
     "creep_scale",
+    "creep_spin_exponent",
     "pose_shear",
     "manifest",
     "build_identity",
@@ -201,6 +203,10 @@ CREEP_DOMAIN: dict[str, tuple[float, float]] = {
     "sigma": (-1.0, 1.0),
 }
 CREEP_SCALE_ATTR = "creep_scale"
+#: Root attribute: the exponent q of the creep table's spin weight, (a/b)^q above a/b = 1
+#: (sqrt(a/b) below; `lookup.similarity.spin_weight`), in [SPIN_EXPONENT_RANGE].
+CREEP_SPIN_ATTR = "creep_spin_exponent"
+SPIN_EXPONENT_RANGE = (0.0, 2.0)
 
 #: Kalker's coefficients as functions of ln(a/b) alone (at the table's Poisson ratio), on a
 #: uniform axis (group ``kalker``): the forces take c11, c22, c23 from here by linear
@@ -472,6 +478,11 @@ def check_root_attrs(attrs: Mapping[str, Any], where: str, verify: bool = True) 
     scale = attrs[CREEP_SCALE_ATTR]
     if not _number(scale) or not scale > 0:
         raise TableError(f"{where}: root attribute {CREEP_SCALE_ATTR}={scale!r} must be > 0")
+    q = attrs[CREEP_SPIN_ATTR]
+    lo, hi = SPIN_EXPONENT_RANGE
+    if not _number(q) or not lo <= q <= hi:
+        raise TableError(f"{where}: root attribute {CREEP_SPIN_ATTR}={q!r} must be a number in "
+                         f"[{lo:g}, {hi:g}]")
 
 
 def check_array(name: str, values: np.ndarray, entry: Mapping[str, Any], where: str) -> None:

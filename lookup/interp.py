@@ -77,6 +77,7 @@ from lookup.layout import (
     H_SCALE,
     H_SHEAR,
     H_SIGMA,
+    H_SPIN,
     H_T,
     H_TY,
     H_TYHI,
@@ -92,14 +93,21 @@ from lookup.layout import (
     RECORD_A,
     RECORD_B,
 )
-from lookup.similarity import creep_coordinates, hertz_weighted_creepages, weighted_coordinates
+from lookup.similarity import (
+    creep_coordinates,
+    hertz_weighted_creepages,
+    spin_extra,
+    weighted_coordinates,
+)
 
 #: The creep table's header words a query needs (`creep_header`), a plain tuple: node counts
 #: and offsets of ln(a/b), s, t, sigma, int16 index of F in `int16_words` (pk), scale c,
-#: 1/steps (0: bisect). Its items by name (a namedtuple made creep_kernel twice as slow):
+#: 1/steps (0: bisect), spin exponent q. Its items by name (a namedtuple made creep_kernel
+#: twice as slow):
 CREEP_HEADER = ("nab", "ns", "nt", "nsig", "o_ab", "o_s", "o_t", "o_sig", "o_f", "scale",
-                "h_ab", "h_s", "h_t", "h_sig")
-_HD_NAB, _HD_OAB, _HD_SCALE = (CREEP_HEADER.index(n) for n in ("nab", "o_ab", "scale"))
+                "h_ab", "h_s", "h_t", "h_sig", "spin")
+_HD_NAB, _HD_OAB, _HD_SCALE, _HD_SPIN = (CREEP_HEADER.index(n)
+                                         for n in ("nab", "o_ab", "scale", "spin"))
 
 
 @numba.njit(cache=True, inline="always")
@@ -180,7 +188,8 @@ def creep_header(pk):
     once per batch)."""
     return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
             int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 4 * int(pk[H_F]),
-            pk[H_SCALE], pk[H_INVH_AB], pk[H_INVH_S], pk[H_INVH_T], pk[H_INVH_SIGMA])
+            pk[H_SCALE], pk[H_INVH_AB], pk[H_INVH_S], pk[H_INVH_T], pk[H_INVH_SIGMA],
+            pk[H_SPIN])
 
 
 @numba.njit(cache=True, inline="always")
@@ -203,7 +212,7 @@ def _creep_locate(pk, hd, lab, s, t, sigma):
     t, the stencil's first node i1 - 1 of s and i3 - 1 of the sigma half holding the cell (the
     extended block, `lookup.layout.creep_extended`: in it s node i is i + 1, sigma node i of
     the lower half i + 1, of the upper half i + 4)."""
-    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3 = hd
+    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3, _ = hd
     i0, t0, _ = locate(pk, oab, nab, h0, lab)
     i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
     i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
@@ -224,19 +233,21 @@ def creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     a/b is NaN.
     """
     lab, ab, outside = _creep_ratio(pk, hd, math.log(a_over_b), a_over_b)
-    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[_HD_SCALE])
+    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[_HD_SCALE],
+                                                    hd[_HD_SPIN])
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 
 
 @numba.njit(cache=True, inline="always")
 def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
-    """`creep_cell` of reduced creepages with the spin weighted, w = uphi sqrt(a/b)
-    (`lookup.similarity.hertz_weighted_creepages`), ``lab`` = ln(a_over_b); outside the a/b
-    range the weight is the edge's, as in `creep_cell`."""
+    """`creep_cell` of reduced creepages with the spin weighted by sqrt(a/b), w = uphi
+    sqrt(a/b) (`lookup.similarity.hertz_weighted_creepages`), ``lab`` = ln(a_over_b); outside
+    the a/b range the weight is the edge's, as in `creep_cell`."""
     lab, ab, outside = _creep_ratio(pk, hd, lab, a_over_b)
     if outside:
         w *= math.sqrt(ab / a_over_b)
+    w *= spin_extra(ab, hd[_HD_SPIN])
     s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, hd[_HD_SCALE])
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside

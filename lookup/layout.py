@@ -94,7 +94,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 9
+PACK_VERSION = 10
 #: Header words (float64 each; counts and offsets are exact integers). The first pose axis
 #: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
@@ -114,6 +114,9 @@ H_FMAX = 38  # the largest hypot(fx, fy) of the creep nodes held: the interpolan
 #: [H_TYLO, H_TYHI] (and flagged outside it), then located at ty + k roll on the ty_eff axis
 H_SHEAR, H_TYLO, H_TYHI = 39, 40, 41
 H_BEND = 42  # offset of the yaw bends of the clearance (`yaw_bends`)
+#: the creep table's spin exponent q: its spin weight is sqrt(a/b) max(a/b, 1)^(q - 0.5)
+#: (`lookup.similarity.spin_weight`)
+H_SPIN = 43
 HEADER = 48
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
@@ -259,7 +262,8 @@ def creep_quantised(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
          sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
-         kalker_log_ab: np.ndarray, kalker_c: np.ndarray, shear: float = 0.0) -> np.ndarray:
+         kalker_log_ab: np.ndarray, kalker_c: np.ndarray, shear: float = 0.0,
+         spin_exponent: float = 0.5) -> np.ndarray:
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
     ``ty`` is the first pose axis, ty_eff = ty + ``shear`` roll (m/rad; 0: a plain ty axis);
@@ -268,9 +272,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     ``F`` (nab, ns, nt, nsigma, 3), finite, nsigma odd, held as int16 (`creep_quantised`:
     rounded to 1.5e-5 of each output's largest |value|, two orders below the table's own
     interpolation and FASTSIM errors; a quarter of the bytes of float64); axes increasing;
-    ``creep_scale`` c of s = m/(m + c); ``G`` shear
-    modulus (Pa); ``kalker_log_ab`` (n,) uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22,
-    c23 there (the table's kalker/ group).
+    ``creep_scale`` c of s = m/(m + c); ``spin_exponent`` q of the spin weight
+    (`lookup.similarity.spin_weight`); ``G`` shear modulus (Pa); ``kalker_log_ab`` (n,)
+    uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22, c23 there (the table's kalker/ group).
     """
     axes = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in
             (ty, roll, yaw, log_ab, s, t, sigma)]
@@ -322,6 +326,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     head[H_INVH:H_INVH + len(PACK_AXES)] = [inv_step(a) for a in axes]
     head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
     head[H_FQ:H_FQ + CREEP_NOUT] = fscale
+    if not math.isfinite(spin_exponent):
+        raise ValueError(f"creep spin exponent {spin_exponent!r} is not finite")
+    head[H_SPIN] = spin_exponent
     if not math.isfinite(shear):
         raise ValueError(f"pose shear {shear!r} m/rad is not finite")
     box = pose_box((axes[0][0], axes[0][-1]), (axes[1][0], axes[1][-1]), shear)

@@ -29,29 +29,36 @@ depends only on their ratios. After folding a query into ``ux >= 0, uy >= 0`` wi
 symmetry ``u -> -u`` (``f -> -f``) and the mirror ``(ux, uy, uphi) -> (ux, -uy, -uphi)``
 (``(fx, fy, mz) -> (fx, -fy, -mz)``), the table coordinates are
 
-    w = uphi sqrt(a/b)            (spin weighted by the geometric mean of its two couplings)
+    w = uphi k(a/b)               (the spin weighted, :func:`spin_weight`)
     m = ux + uy + |w|             (L1 magnitude),   s = m / (m + c)  in [0, 1]
     t = uy / (ux + uy)            in [0, 1]   (share of lateral creep; 0 when ux = uy = 0)
     sigma = w / m                 in [-1, 1]  (share of spin; 0 when m = 0)
 
-with the scale ``c > 0``. Spin enters the marching as ``-uphi Y`` along x and ``(a/b) uphi X``
-along y; weighting it by ``sqrt(a/b)`` balances the two for slender ellipses (measured: the
-interpolation error at a/b = 10-30 drops about fourfold). Every limit is a point of this compact
-box: ``s = 1`` is full sliding in the direction given by ``(t, sigma)``, so the normalised
-forces are continuous on the whole box (an axis per creepage, ``u / (|u| + c)`` each, is not: at
-two infinite creepages the limit depends on their ratio, which such axes cannot resolve). In the
-linear regime the forces are ``m`` times a function that is linear in ``t`` and in ``|sigma|``
-on each side of ``sigma = 0``, which the creep interpolant reproduces along t and sigma
-(`lookup.interp`: linear in t, cubic in each sigma half); along s it interpolates
-m = c s/(1 - s), which is no polynomial. The ``s = 1`` nodes
-are evaluated at ``m = SLIDING_MAGNITUDE``, where FASTSIM saturates every element.
+with the scale ``c > 0`` and the spin weight ``k(a/b) = sqrt(a/b)`` for ``a/b <= 1``,
+``(a/b)^q`` above, ``q`` the table's spin exponent (root attribute ``creep_spin_exponent``;
+0.75 for FASTSIM tables, 0.5 for exact ones). Spin enters the marching as ``-uphi Y`` along x
+and ``(a/b) uphi X`` along y; weighting it by ``sqrt(a/b)`` balances the two for slender
+ellipses (measured: the interpolation error at a/b = 10-30 drops about fourfold), and a
+larger exponent on the slender side moves the spin features of a/b > 1 closer to the same
+place on the box (measured on 4000 random samples of the default FASTSIM grid: p99 0.41 ->
+0.31 %, max 2.1 -> 1.8 % of mu N; no change below a/b = 1, where the weight is the same).
+The weight is continuous at a/b = 1, a node of the default ln(a/b) axis. Every limit is a
+point of this compact box: ``s = 1`` is full sliding in the direction given by
+``(t, sigma)``, so the normalised forces are continuous on the whole box (an axis per
+creepage, ``u / (|u| + c)`` each, is not: at two infinite creepages the limit depends on
+their ratio, which such axes cannot resolve). In the linear regime the forces are ``m``
+times a function that is linear in ``t`` and in ``|sigma|`` on each side of ``sigma = 0``,
+which the creep interpolant reproduces along t and sigma (`lookup.interp`: linear in t,
+cubic in each sigma half); along s it interpolates m = c s/(1 - s), which is no polynomial.
+The ``s = 1`` nodes are evaluated at ``m = SLIDING_MAGNITUDE``, where FASTSIM saturates
+every element.
 
 Spin convention: at every public boundary (:func:`reduced_creepages`,
 :func:`hertz_reduced_creepages`, :func:`creep_coordinates`, :func:`creep_from_coordinates`,
 ``Table.creep``, `lookup.points.creep_point`, the C ABI's ``lookup_creep``, the direct FASTSIM)
-the spin is the unweighted ``uphi`` of FASTSIM; the weighted ``w = uphi sqrt(a/b)`` is a table
-coordinate only, taken by :func:`weighted_coordinates` and returned by
-:func:`hertz_weighted_creepages` (the forces kernels' shortcut).
+the spin is the unweighted ``uphi`` of FASTSIM; the weighted ``w = uphi k(a/b)`` is a table
+coordinate only, taken by :func:`weighted_coordinates`. :func:`hertz_weighted_creepages` (the
+forces kernels' shortcut) returns ``uphi sqrt(a/b)``, which :func:`spin_extra` turns into it.
 
 All functions are numba ``njit`` on floats (callable from user numba code); they do not
 validate input.
@@ -63,7 +70,7 @@ import numba
 
 __all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages",
            "hertz_weighted_creepages", "creep_coordinates", "weighted_coordinates",
-           "creep_from_coordinates", "SLIDING_MAGNITUDE"]
+           "creep_from_coordinates", "spin_weight", "spin_extra", "SLIDING_MAGNITUDE"]
 
 
 @numba.njit(cache=True)
@@ -112,6 +119,27 @@ SLIDING_MAGNITUDE = 1e12
 
 
 @numba.njit(cache=True)
+def spin_extra(a_over_b: float, q: float) -> float:
+    """The spin weight's factor beyond sqrt(a/b): (a/b)^(q - 0.5) for a/b > 1, 1 below:
+    continuous at a/b = 1. The default exponents take square roots (q = 0.75: two; q = 0.5:
+    none), which cost a third of the exp and log of any other q (the branch goes the same
+    way for every query of a table)."""
+    r = max(a_over_b, 1.0)
+    if q == 0.75:
+        return math.sqrt(math.sqrt(r))
+    if q == 0.5:
+        return 1.0
+    return math.exp((q - 0.5) * math.log(r))
+
+
+@numba.njit(cache=True)
+def spin_weight(a_over_b: float, q: float) -> float:
+    """The table's spin weight k(a/b) (module docstring): sqrt(a/b) for a/b <= 1, (a/b)^q
+    above, ``q`` the table's spin exponent."""
+    return math.sqrt(a_over_b) * spin_extra(a_over_b, q)
+
+
+@numba.njit(cache=True)
 def hertz_reduced_creepages(
     a: float,
     b: float,
@@ -146,11 +174,11 @@ def hertz_reduced_creepages(
 def hertz_weighted_creepages(a: float, b: float, N: float, mu: float, G: float, c11: float,
                              c22: float, c23: float, xi: float, eta: float,
                              phi: float) -> tuple[float, float, float]:
-    """:func:`hertz_reduced_creepages` (same arguments) with the spin weighted, ``(ux, uy, w)``,
-    ``w = uphi sqrt(a/b) = 8 G a b^2 c23 phi / (3 mu N)``: the input of
-    :func:`weighted_coordinates` (the forces kernels' path: the sqrt(a/b) of L3 and of the
-    weight cancel, which leaves one division). Not the input of ``Table.creep`` or
-    `lookup.points.creep_point`, which take the unweighted spin.
+    """:func:`hertz_reduced_creepages` (same arguments) with the spin weighted by sqrt(a/b),
+    ``(ux, uy, w)``, ``w = uphi sqrt(a/b) = 8 G a b^2 c23 phi / (3 mu N)``: times
+    :func:`spin_extra`, the input of :func:`weighted_coordinates` (the forces kernels' path:
+    the sqrt(a/b) of L3 and of the weight cancel, which leaves one division). Not the input of
+    ``Table.creep`` or `lookup.points.creep_point`, which take the unweighted spin.
     """
     k = G * a * b / (mu * N)
     return (0.25 * math.pi * c11 * k) * xi, (0.25 * math.pi * c22 * k) * eta, \
@@ -158,22 +186,23 @@ def hertz_weighted_creepages(a: float, b: float, N: float, mu: float, G: float, 
 
 
 @numba.njit(cache=True)
-def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: float):
-    """Creep-table coordinates of reduced creepages at ellipse ratio a/b (module docstring).
+def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: float, q: float):
+    """Creep-table coordinates of reduced creepages at ellipse ratio a/b, scale ``c`` and spin
+    exponent ``q`` (module docstring).
 
     Returns ``(s, t, sigma, sign_x, sign_y)``: ``fx`` of the query is ``sign_x`` times the
     table's, ``fy`` and ``mz`` are ``sign_y`` times. Infinite components give ``s = 1`` and
     enter the ratios with weight 1 each (finite ones with 0): equal rates of divergence (a
-    finite spin beyond 1.8e308 / sqrt(a/b) becomes infinite when weighted, its own limit).
+    finite spin beyond 1.8e308 / k(a/b) becomes infinite when weighted, its own limit).
     Finite components whose sum overflows give ``s = 1`` with their own ratios.
     """
-    return weighted_coordinates(ux, uy, uphi * math.sqrt(a_over_b), c)
+    return weighted_coordinates(ux, uy, uphi * spin_weight(a_over_b, q), c)
 
 
 @numba.njit(cache=True)
 def weighted_coordinates(ux: float, uy: float, w: float, c: float):
     """:func:`creep_coordinates` of reduced creepages whose spin is already weighted,
-    ``w = uphi sqrt(a/b)`` (the weight is positive, so it commutes with the folding)."""
+    ``w = uphi k(a/b)`` (the weight is positive, so it commutes with the folding)."""
     if math.isinf(ux) or math.isinf(uy) or math.isinf(w):
         ux = math.copysign(1.0, ux) if math.isinf(ux) else 0.0
         uy = math.copysign(1.0, uy) if math.isinf(uy) else 0.0
@@ -202,12 +231,14 @@ def weighted_coordinates(ux: float, uy: float, w: float, c: float):
 
 
 @numba.njit(cache=True)
-def creep_from_coordinates(s: float, t: float, sigma: float, a_over_b: float, c: float):
-    """Reduced creepages ``(ux, uy, uphi)`` (ux, uy >= 0) at creep-table coordinates.
+def creep_from_coordinates(s: float, t: float, sigma: float, a_over_b: float, c: float,
+                           q: float):
+    """Reduced creepages ``(ux, uy, uphi)`` (ux, uy >= 0) at creep-table coordinates (scale
+    ``c``, spin exponent ``q``).
 
     Inverse of :func:`creep_coordinates` on the stored domain; ``s = 1`` gives the finite
     ``m = SLIDING_MAGNITUDE`` (full sliding, the ratios exact).
     """
     m = SLIDING_MAGNITUDE if s >= 1.0 else c * s / (1.0 - s)
     lin = m * (1.0 - abs(sigma))
-    return lin * (1.0 - t), lin * t, m * sigma / math.sqrt(a_over_b)
+    return lin * (1.0 - t), lin * t, m * sigma / spin_weight(a_over_b, q)

@@ -272,6 +272,9 @@ class Table:
             raise TableError(f"{where}: creep/F holds non-finite values")
         self.kalker_log_ab, self.kalker_c = _kalker_arrays(arrays, where)
         self.creep_scale = float(self.attrs[fmt.CREEP_SCALE_ATTR])
+        #: the exponent q of the creep table's spin weight, (a/b)^q above a/b = 1 (sqrt(a/b)
+        #: below; `lookup.similarity.spin_weight`; root attribute ``creep_spin_exponent``)
+        self.creep_spin_exponent = float(self.attrs[fmt.CREEP_SPIN_ATTR])
         #: the theory that filled creep/F: "fastsim" or "exact" (Kalker's exact theory, at the
         #: table's material nu; root attribute ``creep_model``, absent in older FASTSIM tables)
         self.creep_model: str = str(self.attrs.get("creep_model",
@@ -284,7 +287,8 @@ class Table:
         try:
             self._pk = layout.pack(self.ty_eff, self.roll, self.yaw, values, valid,
                                    self.log_ab, self.s, self.t, self.sigma, F, self.creep_scale,
-                                   self.G, self.kalker_log_ab, self.kalker_c, self.shear)
+                                   self.G, self.kalker_log_ab, self.kalker_c, self.shear,
+                                   self.creep_spin_exponent)
         except ValueError as e:
             raise TableError(f"{where}: {e}") from None
         parts = layout.unpack(self._pk)
@@ -348,7 +352,8 @@ class Table:
             f"(ty_eff = ty + {self.shear:g} m/rad x roll)",
             rng("roll", self.roll, "mrad", 1e3),
             rng("yaw", self.yaw, "mrad", 1e3),
-            f"creep grid (creep_scale c = {self.creep_scale:g}):",
+            f"creep grid (creep_scale c = {self.creep_scale:g}, spin weight (a/b)^"
+            f"{self.creep_spin_exponent:g} above a/b = 1):",
             rng("a/b", np.exp(self.log_ab), "-"),
             rng("s", self.s, "-"),
             rng("t", self.t, "-"),

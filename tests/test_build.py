@@ -121,11 +121,14 @@ def test_node_values_equal_direct_path(tiny_table):
     # The creep table node equals the direct normalised FASTSIM at the unmapped creepages.
     F, lab = arr["creep/F"], arr["creep/log_ab"]
     c = fmt.read_root_attrs(tiny_table)["creep_scale"]
-    for node in [(1, 2, 1, 1), (2, 4, 2, 0)]:  # (ln a/b, s, t, sigma) indices; s = 1: sliding
+    q = fmt.read_root_attrs(tiny_table)["creep_spin_exponent"]
+    assert q == 0.75  # a FASTSIM table's spin weight: (a/b)^0.75 above a/b = 1
+    # (ln a/b, s, t, sigma) indices; s = 1: sliding; a/b < 1, = 1 and > 1 (the two weights)
+    for node in [(1, 2, 1, 1), (2, 4, 2, 0), (0, 1, 1, 1), (2, 2, 1, 3)]:
         s, t, sigma = (arr[f"creep/{n}"][i] for n, i in zip(("s", "t", "sigma"), node[1:],
                                                                strict=True))
         ab = float(np.exp(lab[node[0]]))
-        u = creep_from_coordinates(s, t, sigma, ab, c)
+        u = creep_from_coordinates(s, t, sigma, ab, c, q)
         ref = fastsim_normalised(*u, ab, nx=16, ny=16)
         assert np.array_equal(F[node], np.array(ref))
 
@@ -134,11 +137,14 @@ def test_creep_symmetry_reconstruction(tiny_table):
     """Creepages outside the stored quarter come from the odd and mirror symmetries."""
     t = lookup.open_table(tiny_table)
     lab = t.log_ab
-    c = t.creep_scale
-    ab = float(np.exp(lab[1]))
-    for node, signs in [((0.5, 0.5, -0.5), (-1, 1, -1)), ((0.25, 1.0, 0.5), (1, -1, 1)),
-                        ((0.75, 0.0, 0.0), (-1, -1, 1))]:
-        u = [sg * v for sg, v in zip(signs, creep_from_coordinates(*node, ab, c), strict=True)]
+    c, q = t.creep_scale, t.creep_spin_exponent
+    for ab, node, signs in [(float(np.exp(lab[1])), (0.5, 0.5, -0.5), (-1, 1, -1)),
+                            (float(np.exp(lab[1])), (0.25, 1.0, 0.5), (1, -1, 1)),
+                            (float(np.exp(lab[1])), (0.75, 0.0, 0.0), (-1, -1, 1)),
+                            (float(np.exp(lab[0])), (0.5, 0.5, -0.5), (1, -1, -1)),
+                            (float(np.exp(lab[2])), (0.5, 0.5, -0.5), (1, -1, -1))]:
+        u = [sg * v for sg, v in zip(signs, creep_from_coordinates(*node, ab, c, q),
+                                     strict=True)]
         got = t.creep(ab, *u)
         ref = fastsim_normalised(*u, ab, nx=16, ny=16)
         # at a node: the int16 rounding of the packed block (Table.creep_resolution)

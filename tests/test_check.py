@@ -45,7 +45,8 @@ def _with_creep_offset(table, offset: float):
     F[..., 0] += offset
     t._pk = layout.pack(table.ty_eff, table.roll, table.yaw, table.pose_values, table.pose_codes,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
-                         table.G, table.kalker_log_ab, table.kalker_c, table.shear)
+                         table.G, table.kalker_log_ab, table.kalker_c, table.shear,
+                         table.creep_spin_exponent)
     parts = layout.unpack(t._pk)
     t.F, t.creep_resolution = parts["F"], 0.5 * parts["F_scale"]
     return t

@@ -12,6 +12,7 @@ from tests.test_lookup_pack import _parts
 from tests.test_lookup_table import creep_atol
 
 C = 0.8
+Q = 0.75  # the spin exponent: (a/b)^0.75 above a/b = 1 (LOG_AB spans both sides)
 LOG_AB = np.log(np.array([0.25, 1.0, 4.0]))
 S = np.linspace(0.0, 1.0, 6)
 T = np.linspace(0.0, 1.0, 4)
@@ -21,7 +22,7 @@ SIGMA = np.linspace(-1.0, 1.0, 7)
 def _table(F):
     p = _parts(np.random.default_rng(0))
     p.update(log_ab=LOG_AB, s=S, t=T, sigma=SIGMA, F=F)
-    return layout.pack(**p, creep_scale=C, G=8e10)
+    return layout.pack(**p, creep_scale=C, G=8e10, spin_exponent=Q)
 
 
 def _sampled(f):
@@ -35,7 +36,7 @@ def _at(pk, lab, s, t, sigma):
     out = np.empty((lab.size, 3))
     for k in range(lab.size):
         ab = np.exp(lab[k])
-        ux, uy, uphi = creep_from_coordinates(s[k], t[k], sigma[k], ab, C)
+        ux, uy, uphi = creep_from_coordinates(s[k], t[k], sigma[k], ab, C, Q)
         fx, fy, mz, _ = creep_point(pk, ab, ux, uy, uphi)
         out[k, 0], out[k, 1], out[k, 2] = fx, fy, mz
     return out

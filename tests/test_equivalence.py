@@ -299,7 +299,8 @@ def _ref_creep(table, ab, ux, uy, uphi):
     lab = np.log(ab)
     outside = (lab < table.log_ab[0]) | (lab > table.log_ab[-1])
     lab = np.clip(lab, table.log_ab[0], table.log_ab[-1])
-    w = uphi * np.sqrt(np.exp(lab))  # the spin weighted at the (clamped) ratio
+    # the spin weighted at the (clamped) ratio: sqrt(a/b), (a/b)^q above 1 (lookup.similarity)
+    w = uphi * np.exp(np.where(lab > 0, table.creep_spin_exponent, 0.5) * lab)
     inf = np.isinf(ux) | np.isinf(uy) | np.isinf(w)
     ux, uy, w = (np.where(inf, np.where(np.isinf(v), np.sign(v), 0.0), v) for v in (ux, uy, w))
     sx = np.where(ux < 0, -1.0, 1.0)

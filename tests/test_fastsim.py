@@ -12,6 +12,7 @@ from lookup.similarity import (
     creep_from_coordinates,
     flexibilities,
     reduced_creepages,
+    spin_weight,
 )
 from tablegen.mechanics.fastsim import (
     FastsimInputError,
@@ -253,19 +254,42 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
         for _ in range(200):
             u = rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3, 3)
             ab = 10.0 ** rng.uniform(-1.5, 1.5)
-            s, t, sigma, sx, sy = creep_coordinates(*u, ab, c)
+            q = rng.choice((0.5, 0.75, 1.0))
+            s, t, sigma, sx, sy = creep_coordinates(*u, ab, c, q)
             assert 0.0 <= s < 1.0 and 0.0 <= t <= 1.0 and -1.0 <= sigma <= 1.0
-            back = creep_from_coordinates(s, t, sigma, ab, c)
+            back = creep_from_coordinates(s, t, sigma, ab, c, q)
             want = (u[0] * sx, u[1] * sy, u[2] * sy)  # folded: ux, uy >= 0
             np.testing.assert_allclose(back, want, rtol=1e-12, atol=1e-14 * np.abs(u).sum() * 6)
             assert sx == math.copysign(1.0, u[0]) and sy == sx * math.copysign(1.0, u[1] * sx)
-        assert creep_coordinates(c, 0.0, 0.0, 4.0, c)[0] == 0.5  # m = c is mid-axis
-        # spin is weighted by sqrt(a/b): uphi = 1 at a/b = 4 counts as 2
-        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, c)[2] == 0.5
+        assert creep_coordinates(c, 0.0, 0.0, 4.0, c, 0.75)[0] == 0.5  # m = c is mid-axis
+        # spin is weighted by sqrt(a/b) up to a/b = 1 and by (a/b)^q above: uphi = 1 at
+        # a/b = 4 counts as 2 with q = 0.5 and as 4^0.75 = 2.83 with q = 0.75, at a/b = 1/4 as
+        # 1/2 whatever q
+        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, c, 0.5)[2] == 0.5
+        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, c, 0.75)[2] == pytest.approx(
+            4**0.75 / (2 + 4**0.75), rel=1e-15)
+        for q in (0.5, 0.75):
+            assert creep_coordinates(1.0, 1.0, 2.0, 0.25, c, q)[2] == pytest.approx(1 / 3,
+                                                                                   rel=1e-15)
         # Infinite creepages are full sliding with equal rates of divergence.
-        assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, c) == (1.0, 0.5, 0.0, 1.0, -1.0)
-        assert creep_from_coordinates(1.0, 0.25, 0.5, 4.0, c) == pytest.approx(
+        assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, c, 0.75) == (1.0, 0.5, 0.0, 1.0,
+                                                                             -1.0)
+        assert creep_from_coordinates(1.0, 0.25, 0.5, 4.0, c, 0.5) == pytest.approx(
             (0.375 * SLIDING_MAGNITUDE, 0.125 * SLIDING_MAGNITUDE, 0.25 * SLIDING_MAGNITUDE))
+
+
+def test_spin_weight_is_continuous_at_a_over_b_one() -> None:
+    """The spin weight is sqrt(a/b) up to a/b = 1 and (a/b)^q above: equal to 1 at a/b = 1
+    from both sides (to rounding), its log-slope 0.5 below and q above."""
+    for q in (0.5, 0.75, 1.0):
+        assert spin_weight(1.0, q) == 1.0
+        lo, hi = spin_weight(1.0 - 1e-12, q), spin_weight(1.0 + 1e-12, q)
+        assert abs(lo - 1.0) < 1e-12 and abs(hi - 1.0) < 2e-12
+        for x, slope in ((0.1, 0.5), (0.5, 0.5), (2.0, q), (20.0, q)):
+            h = 1e-6
+            d = (math.log(spin_weight(x * math.exp(h), q)) -
+                 math.log(spin_weight(x * math.exp(-h), q))) / (2 * h)
+            assert d == pytest.approx(slope, abs=1e-8)
 
 
 @pytest.mark.parametrize(

@@ -14,7 +14,14 @@ import pytest
 from lookup import open_table
 from lookup.similarity import creep_from_coordinates, flexibilities, reduced_creepages
 from tablegen.mechanics.fastsim import fastsim, fastsim_normalised, fastsim_normalised_batch
-from tests.test_lookup_table import CREEP_SCALE, G, creep_atol, pose_field, write_synthetic
+from tests.test_lookup_table import (
+    CREEP_SCALE,
+    SPIN_EXPONENT,
+    G,
+    creep_atol,
+    pose_field,
+    write_synthetic,
+)
 
 NX, NY = 24, 12
 LOG_AB = np.log([0.5, 1.0, 2.0])
@@ -25,7 +32,8 @@ CSIGMA = np.array([-1.0, -0.6, -0.2, 0.0, 0.2, 0.6, 1.0])
 
 def _unmap(s, t, sigma, ab):
     """Reduced creepages (ux, uy, uphi) at creep-table coordinates and a/b, broadcast."""
-    f = np.vectorize(lambda a, b, c, r: creep_from_coordinates(a, b, c, r, CREEP_SCALE))
+    f = np.vectorize(lambda a, b, c, r: creep_from_coordinates(a, b, c, r, CREEP_SCALE,
+                                                               SPIN_EXPONENT))
     return f(s, t, sigma, ab)
 
 

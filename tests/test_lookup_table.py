@@ -32,6 +32,7 @@ CS = np.linspace(0.0, 1.0, 5)
 CT = np.linspace(0.0, 1.0, 4)
 CSIGMA = np.linspace(-1.0, 1.0, 5)
 CREEP_SCALE = 0.8
+SPIN_EXPONENT = 0.75
 KALKER_LOG_AB = np.linspace(LOG_AB[0], LOG_AB[-1], 9)
 G = 8.0e10
 
@@ -112,7 +113,7 @@ def fold(ux, uy, uphi, ab):
     sx = np.where(ux < 0, -1.0, 1.0)
     ux, uy, uphi = ux * sx, uy * sx, uphi * sx
     sy = np.where(uy < 0, -1.0, 1.0)
-    uy, uphi = uy * sy, uphi * sy * np.sqrt(ab)
+    uy, uphi = uy * sy, uphi * sy * ab ** np.where(ab > 1, SPIN_EXPONENT, 0.5)
     m = ux + uy + np.abs(uphi)
     return (m / (m + CREEP_SCALE), uy / (ux + uy), uphi / m, sx, sx * sy)
 
@@ -130,6 +131,7 @@ def root_attrs():
         "fastsim": {"scheme": "none (analytic)", "nx": 0, "ny": 0},
         "sign_convention": "forces of the rail on the wheel (docs/CONVENTIONS.md)",
         "creep_scale": CREEP_SCALE,
+        "creep_spin_exponent": SPIN_EXPONENT,
         "pose_shear": 0.0,
     }
 

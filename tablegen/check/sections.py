@@ -183,16 +183,18 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
     else:
         lab = rng.uniform(table.log_ab[0], table.log_ab[-1], n)
         ux, uy, uphi = creepages_at(rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n),
-                                  rng.uniform(-1.0, 1.0, n), np.exp(lab), c, rng)
+                                    rng.uniform(-1.0, 1.0, n), np.exp(lab), c,
+                                    table.creep_spin_exponent, rng)
     ab = np.exp(lab)
     got = table.creep(ab, ux, uy, uphi, outside="clamp")
     with Progress(n, "check creep", "samples", progress) as bar:
         fx, fy, mz = _in_chunks(model.creep.normalised, (ux, uy, uphi, ab), bar)
     ef = np.hypot(got.fx - fx, got.fy - fy)
     em = np.abs(got.mz - mz)
-    m = np.abs(ux) + np.abs(uy) + np.abs(uphi)
+    w = uphi * np.sqrt(ab) * np.exp((table.creep_spin_exponent - 0.5) * np.maximum(lab, 0.0))
+    m = np.abs(ux) + np.abs(uy) + np.abs(w)  # the table's coordinates (lookup.similarity)
     s_map = np.where(np.isfinite(m), m / (m + c), 1.0)
-    sigma = np.where(m > 0, uphi / np.where(m > 0, m, 1.0), 0.0)
+    sigma = np.where(m > 0, w / np.where(m > 0, m, 1.0), 0.0)
     order = np.argsort(-ef)[:NWORST]
     worst = [{"section": "creep", "error": float(ef[k]),
               "inputs": {"a_over_b": float(ab[k]), "ux": float(ux[k]), "uy": float(uy[k]),

@@ -77,7 +77,7 @@ def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
 
 
 _CREEP_SETTINGS = (("creep-ab-min", "ab_min"), ("creep-ab-max", "ab_max"),
-                   ("creep-scale", "scale"))
+                   ("creep-scale", "scale"), ("creep-spin-exponent", "spin_exponent"))
 _CONFIG_SETTINGS = (("fastsim-scheme", "scheme"), ("fastsim-bound", "bound"),
                     ("wheelset-y-step", "wheelset_y_step"))
 """--config settings without an option: (key, field of CreepGrid / BuildConfig)"""

@@ -51,12 +51,15 @@ FILE_KEYS: dict[str, tuple[type, str, str]] = {
     "creep-ab-min": (float, "", "smallest a/b of the creep table"),
     "creep-ab-max": (float, "", "largest a/b of the creep table"),
     "creep-scale": (float, "", "c of the creep table's magnitude axis s = m/(m + c)"),
+    "creep-spin-exponent": (float, "", "q of the creep table's spin weight (a/b)^q above a/b = 1 "
+                                       "(0.75; exact: 0.5)"),
     "fastsim-scheme": (str, "", "FASTSIM's scheme: midpoint or kalker"),
     "fastsim-bound": (str, "", "FASTSIM's traction bound: parabolic or elliptic"),
     "wheelset-y-step": (float, "mm", "spacing of the wheelset functions' lateral shifts"),
 }
 
-_GRID_KEYS = ("ty", "roll", "yaw", "creep-grid", "creep-ab-min", "creep-ab-max", "creep-scale")
+_GRID_KEYS = ("ty", "roll", "yaw", "creep-grid", "creep-ab-min", "creep-ab-max", "creep-scale",
+              "creep-spin-exponent")
 """Keys a --quick given on the command line replaces."""
 
 _SCALE = {"mm": MM, "mrad": MRAD, "GPa": GPA, "": 1.0}
@@ -178,6 +181,7 @@ def _check_settings(path: Path, s: dict[str, Any]) -> None:
                               "0 < creep-ab-min < creep-ab-max (default 30)"),
              "creep-ab-max": (lambda v: v > s.get("creep-ab-min", 1 / 30), "above creep-ab-min"),
              "creep-scale": (lambda v: v > 0, "a positive number"),
+             "creep-spin-exponent": (lambda v: 0 <= v <= 2, "a number in [0, 2]"),
              "fastsim-scheme": (lambda v: v in get_args(Scheme), " or ".join(get_args(Scheme))),
              "fastsim-bound": (lambda v: v in get_args(Bound), " or ".join(get_args(Bound))),
              "wheelset-y-step": (lambda v: 0 < v <= 1, "a spacing in mm (0 .. 1)"),
@@ -259,11 +263,12 @@ def _inclination(x: float) -> str:
 def config_toml(description: Mapping[str, Any], title: str = "") -> str:
     """The build configuration ``description`` (`BuildConfig.describe`, or a table's root
     attributes) as the TOML text of `tablegen build --config`; ``title`` starts the header
-    comment. Settings of `FILE_KEYS` at their defaults are left out."""
+    comment. Settings of `FILE_KEYS` at their defaults are left out (the creep grid's, those of
+    the model's default grid: `EXACT_CREEP` for an exact table)."""
     from lookup.format import identity_of_attrs
     from tablegen.contact.placement import Placement
     from tablegen.table.build import BuildConfig
-    from tablegen.table.grid import CreepGrid
+    from tablegen.table.grid import EXACT_CREEP, CreepGrid
 
     d = description
     pl, mat, grids = d["placement"], d["material"], d["grids"]
@@ -292,12 +297,13 @@ def config_toml(description: Mapping[str, Any], title: str = "") -> str:
         rows += [("exact-nx", str(int(d["exact"]["nx"])), ""),
                  ("exact-ny", str(int(d["exact"]["ny"])), "")]
     rows.append(("max-contacts", str(int(d["max_contacts"])), "contact candidates per pose"))
-    dp, dc = Placement(), CreepGrid()
+    dp, dc = Placement(), EXACT_CREEP if model == "exact" else CreepGrid()
     dcfg = BuildConfig.__dataclass_fields__
     extra = (("gauge-depth", pl["gauge_depth"], dp.gauge_depth, MM),
              ("creep-ab-min", creep["ab_min"], dc.ab_min, 1.0),
              ("creep-ab-max", creep["ab_max"], dc.ab_max, 1.0),
              ("creep-scale", creep["scale"], dc.scale, 1.0),
+             ("creep-spin-exponent", creep["spin_exponent"], dc.spin_exponent, 1.0),
              ("wheelset-y-step", grids["wheelset_y_step"], dcfg["wheelset_y_step"].default, MM))
     for key, value, default, scale in extra:
         if float(value) != default:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lookup.format import SPIN_EXPONENT_RANGE
 from tablegen.errors import TablegenError
 from tablegen.units import MM, MRAD
 
@@ -155,7 +156,8 @@ class PoseGrid:
 class CreepGrid:
     """Creep axes: ln(a/b) nodes and the node counts of the creep coordinates s, t, sigma.
 
-    ``scale`` is c of the magnitude axis s = m/(m + c) (:mod:`lookup.similarity`).
+    ``scale`` is c of the magnitude axis s = m/(m + c), ``spin_exponent`` q of the spin
+    weight (a/b)^q above a/b = 1 (:mod:`lookup.similarity`).
     """
 
     ab_min: float = 1.0 / 30.0
@@ -165,6 +167,7 @@ class CreepGrid:
     n_t: int = 21
     n_sigma: int = 41
     scale: float = 3.0
+    spin_exponent: float = 0.75
 
     def __post_init__(self) -> None:
         if not (0 < self.ab_min < self.ab_max):
@@ -176,6 +179,10 @@ class CreepGrid:
             raise GridError("creep grid: n_sigma must be odd so that spin 0 is a node")
         if self.scale <= 0:
             raise GridError(f"creep grid: scale must be > 0, got {self.scale}")
+        lo, hi = SPIN_EXPONENT_RANGE
+        if not lo <= self.spin_exponent <= hi:
+            raise GridError(f"creep grid: spin_exponent must be in [{lo:g}, {hi:g}], got "
+                            f"{self.spin_exponent}")
 
     def axes(self) -> dict[str, np.ndarray]:
         """The four axes: ``log_ab``, ``s``, ``t`` (0..1) and ``sigma`` (−1..1)."""
@@ -210,7 +217,8 @@ QUICK_POSE = PoseGrid(
 )
 DEFAULT_CREEP = CreepGrid()
 QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9)
-EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21)
+EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21, spin_exponent=0.5)
 """Default creep grid of an exact-theory table: the grid of the shipped exact creep table
 (`tablegen.table.shipped_creep`), half the FASTSIM default's nodes along s, t and sigma (an
-exact creep point costs about 36 ms and core, 5000 times a FASTSIM one)."""
+exact creep point costs about 36 ms and core, 5000 times a FASTSIM one), and its spin weight
+sqrt(a/b) on both sides of a/b = 1 (the shipped table was computed before the exponent)."""

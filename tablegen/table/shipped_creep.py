@@ -52,6 +52,14 @@ def shipped_key(grid: CreepGrid, nu: float, nx: int, ny: int) -> str:
                       sort_keys=True)
 
 
+def _stored_key(text: str) -> str:
+    """A shipped file's key in today's form: files written before the spin exponent existed
+    (`CreepGrid.spin_exponent`) hold sqrt(a/b) weights, spin_exponent 0.5."""
+    key = json.loads(text)
+    key["grid"].setdefault("spin_exponent", 0.5)
+    return json.dumps(key, sort_keys=True)
+
+
 def shipped_creep(grid: CreepGrid, nu: float, nx: int, ny: int) -> np.ndarray | None:
     """The shipped exact creep table of this grid, nu and solver grid, (n_ab, n_s, n_t,
     n_sigma, 3) float64 normalised (Fx, Fy)/(mu N), Mz/(mu N sqrt(ab)), or None if none is
@@ -63,7 +71,7 @@ def shipped_creep(grid: CreepGrid, nu: float, nx: int, ny: int) -> np.ndarray | 
         if not path.exists():
             continue
         with np.load(path, allow_pickle=False) as z:
-            if str(z["key"]) != key:
+            if _stored_key(str(z["key"])) != key:
                 continue
             F = np.ascontiguousarray(z["F"], dtype=np.float64)
         if array_sha256(F) != digest:
