@@ -63,6 +63,7 @@ from lookup.layout import (
     H_KINVH,
     H_KX0,
     H_LOG_AB,
+    H_MBEND,
     H_NAB,
     H_NK,
     H_NROLL,
@@ -415,9 +416,10 @@ def _corner_weights(node, s0, s1, s2, t0, t1, t2):
 
 
 @numba.njit(cache=True, inline="always")
-def _fold_weights(pk, s, w, j):
+def _fold_weights(pk, s, w, j, t2):
     """Slot ``s``'s fold margin mu (grid steps) interpolated at the corners ``j`` with the
-    trilinear weights ``w`` (the contact exists where it is >= 0), and the fold weights of its
+    trilinear weights ``w`` plus its parabola along yaw (`_yaw_bend` of the margin bends;
+    ``t2`` the yaw fraction) (the contact exists where it is >= 0), and the fold weights of its
     fields: ``w`` plus (rho_q - sum w rho) r / |r|^2, where rho = sqrt(max(mu, 0)) at the
     corners and rho_q at the query, and r is the residual of the corners' rho from its
     least-squares linear fit over the cell. They reproduce, like ``w``, every function linear
@@ -435,8 +437,9 @@ def _fold_weights(pk, s, w, j):
     m5 = load(pk, o + j[5] * step)
     m6 = load(pk, o + j[6] * step)
     m7 = load(pk, o + j[7] * step)
-    mu = (((w[0] * m0 + w[1] * m1) + (w[2] * m2 + w[3] * m3))
-          + ((w[4] * m4 + w[5] * m5) + (w[6] * m6 + w[7] * m7)))
+    mu = ((((w[0] * m0 + w[1] * m1) + (w[2] * m2 + w[3] * m3))
+           + ((w[4] * m4 + w[5] * m5) + (w[6] * m6 + w[7] * m7)))
+          + _yaw_bend(pk, int(pk[H_MBEND]), s, w, j, t2))
     r0 = math.sqrt(max(m0, 0.0))
     r1 = math.sqrt(max(m1, 0.0))
     r2 = math.sqrt(max(m2, 0.0))
@@ -515,13 +518,13 @@ def _blend_block(pk, o, step, n, w, scale, out, s, col, nf):
 
 
 @numba.njit(cache=True, inline="always")
-def _yaw_bend(pk, s, w, j, t2):
-    """The parabola along yaw of slot ``s``'s clearance, to add to its trilinear value:
-    -t2 (1 - t2)/2 times the yaw second difference of the cell (`lookup.layout.yaw_bends`,
-    held at its 4 lower-yaw corners), blended over the (ty_eff, roll) corners; 0 at the nodes
-    (continuous)."""
+def _yaw_bend(pk, block, s, w, j, t2):
+    """The parabola along yaw of a field of slot ``s`` (the clearance: ``block`` = pk[H_BEND];
+    the fold margin: pk[H_MBEND]), to add to its trilinear value: -t2 (1 - t2)/2 times the
+    yaw second difference of the cell (`lookup.layout.yaw_bends`, held at its 4 lower-yaw
+    corners), blended over the (ty_eff, roll) corners; 0 at the nodes (continuous)."""
     nslot = int(pk[H_NSLOT])
-    o = int(pk[H_BEND]) + s
+    o = block + s
     bend = (((w[0] + w[4]) * load(pk, o + j[0] * nslot)
              + (w[1] + w[5]) * load(pk, o + j[1] * nslot))
             + ((w[2] + w[6]) * load(pk, o + j[2] * nslot)
@@ -568,7 +571,7 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
         s = lowest_bit(todo)
         todo &= todo - 1
         if (partial >> s) & 1:
-            ws, m = _fold_weights(pk, s, w, j)
+            ws, m = _fold_weights(pk, s, w, j, t2)
             if not m >= 0.0:  # the contact folds away (or appears) inside the cell, not here
                 if m > best_m:
                     best_m = m
@@ -581,13 +584,13 @@ def pose_blend(pk, located, right, nan_outside, nf, fill, out, valid):
         _slot_values(pk, s, w, j, nf, right, out)
     if bits == 0 and best >= 0:  # no contact holds here: the one closest to holding
         bits = 1 << best
-        ws, m = _fold_weights(pk, best, w, j)
+        ws, m = _fold_weights(pk, best, w, j, t2)
         _fold_values(pk, best, w, ws, m, j, nf, right, out)
     rest = bits
     while rest:
         s = lowest_bit(rest)
         rest &= rest - 1
-        out[s, P_GAP] += _yaw_bend(pk, s, w, j, t2)
+        out[s, P_GAP] += _yaw_bend(pk, int(pk[H_BEND]), s, w, j, t2)
     _gaps_above_first_touch(bits, out)
     nslot = out.shape[0]
     if fill:

@@ -21,6 +21,8 @@ each part on a 64-byte line):
                                     yaw cell above the node (`yaw_bends`): 2 MiB, read at a
                                     cell's 4 lower-yaw corners (the stencil's third yaw row of
                                     the records cost 30-50 ns more per contact)
+    margin bends [ty_eff, roll, yaw, slot]  the same of the fold margin (`margin_bends`), read
+                                    where a slot reads its margin
     cell masks  [cty, croll, cyaw, 2]  bit s of word 0 set: slot s holds a contact at a corner
                                     of the cell (and values at all 8); of word 1: not at all 8
                                     corners, or within `FOLD_NEAR` of its fold at one (the
@@ -94,7 +96,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 10
+PACK_VERSION = 11
 #: Header words (float64 each; counts and offsets are exact integers). The first pose axis
 #: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
@@ -117,6 +119,7 @@ H_BEND = 42  # offset of the yaw bends of the clearance (`yaw_bends`)
 #: the creep table's spin exponent q: its spin weight is sqrt(a/b) max(a/b, 1)^(q - 0.5)
 #: (`lookup.similarity.spin_weight`)
 H_SPIN = 43
+H_MBEND = 44  # offset of the yaw bends of the fold margin (`margin_bends`)
 HEADER = 48
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
@@ -172,6 +175,22 @@ def yaw_bends(gap: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     out[:, :, 0] = d2[:, :, 0]  # the first cell: centred at node 1
     out[:, :, 1:-1] = d2  # the cell above node k: centred at k
     return np.where(np.isfinite(out), out, 0.0)
+
+
+#: The fold margin's cap (grid steps, `tablegen.table.slots.fold_distance`): a margin this far
+#: from zero says "far from the fold", not where it is, and bends nothing (`margin_bends`).
+MARGIN_CAP = 2.0
+
+
+def margin_bends(margin: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """`yaw_bends` of the slots' fold margins (grid steps, (nty, nroll, nyaw, nslot)): 0 where
+    one of the three margins is NaN or at its cap (`MARGIN_CAP`). The runtime adds the
+    parabola to the margin it interpolates next to a fold (`lookup.interp._fold_weights`): a
+    fold surface that bends along yaw like the clearance (a flange flank's, and tread folds
+    too, by up to 0.08 grid steps of ty at mid-yaw) is then placed between the yaw nodes as
+    well as on them."""
+    m = np.asarray(margin, dtype=np.float64)
+    return yaw_bends(np.where(np.abs(m) < MARGIN_CAP, m, np.nan), yaw)
 
 
 def cell_masks(valid: np.ndarray, margin: np.ndarray | None = None) -> np.ndarray:
@@ -315,10 +334,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     kal = np.zeros((kx.size, KALKER_RECORD))
     kal[:, :len(KALKER_FIELDS)] = kalker_c
     parts = [*axes[:3], rec_a, rec_b, cell_masks(valid, values[..., P_MARGIN]),
-             yaw_bends(values[..., P_GAP], axes[2]),
+             yaw_bends(values[..., P_GAP], axes[2]), margin_bends(values[..., P_MARGIN], axes[2]),
              *axes[3:], i16.view(np.float64), kal]
-    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_BEND, H_LOG_AB, H_S, H_T, H_SIGMA, H_F,
-            H_KC]
+    keys = [H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS, H_BEND, H_MBEND, H_LOG_AB, H_S, H_T,
+            H_SIGMA, H_F, H_KC]
     head = np.zeros(HEADER)
     head[[H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD]] = (PACK_VERSION, nty, nroll,
                                                                     nyaw, nslot, NFIELD)
@@ -371,14 +390,14 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         "ty": (n["ty"],), "roll": (n["roll"],), "yaw": (n["yaw"],),
         "records_a": p3 + (n["slot"], RECORD_A), "records_b": p3 + (n["slot"], RECORD_B),
         "cells": tuple(max(m - 1, 1) for m in p3) + (CELL_WORDS,),
-        "bends": p3 + (n["slot"],),
+        "bends": p3 + (n["slot"],), "margin_bends": p3 + (n["slot"],),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
         "F_int16": (n["ab"], n["t"], n["s"] + CREEP_S_GHOSTS, n["sigma"] + CREEP_SIGMA_GHOSTS,
                     CREEP_NOUT),
         "kalker": (int(pk[H_NK]), KALKER_RECORD),
     }  # fmt: skip
     heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
-                 bends=H_BEND,
+                 bends=H_BEND, margin_bends=H_MBEND,
                  log_ab=H_LOG_AB, s=H_S, t=H_T, sigma=H_SIGMA, F_int16=H_F, kalker=H_KC)
     out = {}
     for name, shape in shapes.items():
@@ -463,7 +482,7 @@ def pose_spans_ok(pk):
             & _span(pk, H_YAW, nyaw, length) & _span(pk, H_A, nodes * RECORD_A, length)
             & _span(pk, H_B, nodes * RECORD_B, length)
             & _span(pk, H_CELLS, CELL_WORDS * cells, length)
-            & _span(pk, H_BEND, nodes, length))
+            & _span(pk, H_BEND, nodes, length) & _span(pk, H_MBEND, nodes, length))
 
 
 @numba.njit(cache=True, inline="always")
@@ -538,7 +557,7 @@ def layout_error(pk, n):
             pk[H_VERSION] != PACK_VERSION or pk[H_NFIELD] != NFIELD) else LAYOUT_SHORT
     if not (pose_spans_ok(pk) and _values_ok(
             pk, (H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_TY, H_ROLL, H_YAW, H_A, H_B, H_CELLS,
-                 H_BEND),
+                 H_BEND, H_MBEND),
             ((H_TY, H_NTY, H_INVH_TY), (H_ROLL, H_NROLL, H_INVH_ROLL),
              (H_YAW, H_NYAW, H_INVH_YAW))) and _box_ok(pk)):
         return LAYOUT_POSE

@@ -62,6 +62,7 @@ from lookup.layout import (
     H_B,
     H_BEND,
     H_CELLS,
+    H_MBEND,
     H_NSLOT,
     NF_FORCES,
     NFIELD,
@@ -222,6 +223,12 @@ def _pose_prefetch_records(pk, cells, r, nf):
     nslot = int(pk[H_NSLOT])
     if mask:  # the yaw bends of the clearance at the 4 lower-yaw corners (all slots: one line)
         b = int(pk[H_BEND]) + node * nslot
+        prefetch(pk, b)
+        prefetch(pk, b + s0 * nslot)
+        prefetch(pk, b + s1 * nslot)
+        prefetch(pk, b + (s0 + s1) * nslot)
+    if partial:  # and of the fold margin, where a slot reads its margin
+        b = int(pk[H_MBEND]) + node * nslot
         prefetch(pk, b)
         prefetch(pk, b + s0 * nslot)
         prefetch(pk, b + s1 * nslot)

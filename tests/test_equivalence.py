@@ -192,13 +192,36 @@ def _ref_geometry(table, ty, roll, yaw, right, nan_outside):
         return _blend_corners(table, axes, cells, ty.size, right, nan_outside, outside)
 
 
+def _yaw_parabola(field, axes, cells, n):
+    """-t2 (1 - t2)/2 times the second difference along yaw of ``field`` (nty, nroll, nyaw,
+    nslot) at the yaw nodes (i2 - 1, i2, i2 + 1), or (0, 1, 2) in the first cell, blended
+    bilinearly over the (ty_eff, roll) corners; 0 where one of the three is NaN, and on a
+    non-uniform or short yaw axis: (n, nslot)."""
+    yaw = axes[2]
+    bend = np.zeros((n, field.shape[-1]))
+    if yaw.size < 3 or layout.inv_step(yaw) == 0.0:
+        return bend
+    i2, t2 = cells[2][0], cells[2][1]
+    first = np.where(i2 >= 1, i2 - 1, 0)
+    for c in np.ndindex(2, 2):
+        idx, w = [], np.ones(n)
+        for d in range(2):
+            i, t, _ = cells[d]
+            step = min(c[d], axes[d].size - 1)
+            idx.append(i + step)
+            w = w * (t if c[d] else 1.0 - t)
+        rows = [field[idx[0], idx[1], first + m] for m in range(3)]
+        d2 = rows[0] - 2.0 * rows[1] + rows[2]
+        bend += w[:, None] * np.where(np.isnan(d2), 0.0, d2)
+    return -0.5 * (t2 * (1.0 - t2))[:, None] * bend
+
+
 def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
     """Trilinear over the 8 corners (a slot's continued values included); a slot with a
     contact at some corners is valid where its interpolated fold margin is >= 0, one with a
     contact at every corner always; where none is, the slot of largest margin."""
     vals = table.pose_values
     pv = table.pose_valid
-    ns = table.nslot
     held = vals[..., POSE_FIELD_INDEX["k_hertz"]] != 0.0
     corners, weights, ons, bits = [], [], [], []
     for c in np.ndindex(2, 2, 2):
@@ -221,12 +244,17 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
     # sqrt(max(mu, 0)) and r its residual from the least-squares plane over the 8 corners
     mu = V[..., POSE_FIELD_INDEX["margin"]]
     fold = some & (~every | (np.abs(mu) < layout.FOLD_NEAR).any(axis=0))
+    # where a slot reads its margin, the margin's parabola along yaw is added to it
+    mg = POSE_FIELD_INDEX["margin"]
+    capped = np.where(np.abs(vals[..., mg]) < layout.MARGIN_CAP, vals[..., mg], np.nan)
+    mu_q = np.einsum("cn,cns->ns", W, mu) + np.where(fold, _yaw_parabola(capped, axes, cells, n),
+                                                     0.0)
     rho = np.sqrt(np.clip(mu, 0.0, None))
     D = np.column_stack([np.ones(8), np.array(bits, dtype=float)])
     r = rho - np.einsum("ij,jns->ins", D @ np.linalg.pinv(D), rho)
     rr = (r * r).sum(axis=0)
     use = fold & (rr >= layout.FOLD_RESIDUAL)
-    k = np.where(use, (np.sqrt(np.clip(np.einsum("cn,cns->ns", W, mu), 0.0, None))
+    k = np.where(use, (np.sqrt(np.clip(mu_q, 0.0, None))
                        - np.einsum("cn,cns->ns", W, rho)) / np.where(use, rr, 1.0), 0.0)
     Wf = W[:, :, None] + k[None] * r  # (8, n, nslot)
     folded = np.einsum("cns,cnsf->nsf", Wf, V)
@@ -235,7 +263,8 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
         if f not in (POSE_FIELD_INDEX["gap"], POSE_FIELD_INDEX["margin"]):
             acc[..., f] = np.where(use, folded[..., f], acc[..., f])
             mag[..., f] = np.where(use, folded_mag[..., f], mag[..., f])
-    margin = np.where(some, acc[..., POSE_FIELD_INDEX["margin"]], -np.inf)
+    acc[..., mg] = np.where(fold, mu_q, acc[..., mg])
+    margin = np.where(some, acc[..., mg], -np.inf)
     valid = some & (every | (margin >= 0.0))
     none = ~valid.any(axis=1) & some.any(axis=1)
     valid[none, np.argmax(margin[none], axis=1)] = True
@@ -244,22 +273,7 @@ def _blend_corners(table, axes, cells, n, right, nan_outside, outside):
     fields = acc.copy()
     fields[~valid] = np.nan
     g = POSE_FIELD_INDEX["gap"]
-    yaw = axes[2]
-    if yaw.size >= 3 and layout.inv_step(yaw) > 0.0:  # the clearance quadratic along yaw
-        i2, t2 = cells[2][0], cells[2][1]
-        first = np.where(i2 >= 1, i2 - 1, 0)
-        bend = np.zeros((n, ns))
-        for c in np.ndindex(2, 2):
-            idx, w = [], np.ones(n)
-            for d in range(2):
-                i, t, _ = cells[d]
-                step = min(c[d], axes[d].size - 1)
-                idx.append(i + step)
-                w = w * (t if c[d] else 1.0 - t)
-            rows = [vals[idx[0], idx[1], first + m, :, g] for m in range(3)]
-            d2 = rows[0] - 2.0 * rows[1] + rows[2]
-            bend += w[:, None] * np.where(np.isnan(d2), 0.0, d2)
-        fields[..., g] += -0.5 * (t2 * (1.0 - t2))[:, None] * bend
+    fields[..., g] += _yaw_parabola(vals[..., g], axes, cells, n)  # the clearance's
     # the nodes hold clearances: gaps above the lowest valid slot
     with np.errstate(invalid="ignore"):
         fields[..., g] -= np.nanmin(np.where(valid, fields[..., g], np.inf), axis=1)[:, None]

@@ -102,3 +102,51 @@ def test_far_from_the_fold_the_weights_are_trilinear():
     assert valid
     np.testing.assert_allclose(got[PI["gamma"]], tri, rtol=0, atol=1e-13)
     np.testing.assert_allclose(got[PI["margin"]], _margin(*(cell + t)), rtol=0, atol=1e-13)
+
+
+def _bent_margin(i, j, k):
+    """A fold surface that bends along yaw like a yawed flange flank's (a parabola in the yaw
+    index, 0.12 steps of ty per yaw step squared), slanted along roll: every margin under
+    `layout.MARGIN_CAP` on the (4, 3, 5) grid."""
+    return 1.3 - 0.9 * i + 0.1 * j + 0.12 * (k - 2.0) ** 2
+
+
+def test_the_margin_follows_a_fold_that_bends_along_yaw():
+    """Next to a fold the runtime adds the margin's parabola along yaw (`layout.margin_bends`)
+    to its trilinear value, so a fold surface that bends like a parabola in yaw is placed
+    exactly between the yaw nodes too: the served margin equals the quadratic to rounding,
+    where the trilinear blend misses it by up to 0.12/4 of a step (the fold by 0.033 steps of
+    ty, 2.5 um on the default grid). A margin at its cap bends nothing."""
+    shape = (4, 3, 5)
+    i, j, k = np.indices(shape)
+    m = _bent_margin(i, j, k)
+    assert np.abs(m).max() < layout.MARGIN_CAP
+    values = np.zeros(shape + (1, layout.NFIELD))
+    values[..., 0, :] = 1.0
+    values[..., 0, PI["k_hertz"]] = 1e10
+    values[..., 0, PI["margin"]] = m
+    values[..., 0, PI["gap"]] = 1e-5 * (1.0 + i + j)
+    valid = np.where(m >= 0.0, 1, 2)[..., None].astype(np.uint8)
+    axes = [H * np.arange(n) for n in shape]
+    pk = layout.pack(*axes, values, valid, np.linspace(-1.0, 1.0, 3), np.linspace(0, 1, 4),
+                     np.linspace(0, 1, 3), np.linspace(-1, 1, 5), np.zeros((3, 4, 3, 5, 3)),
+                     3.0, 8e10, np.linspace(-2.0, 2.0, 6), np.full((6, 3), 2.0))
+    np.testing.assert_allclose(layout.unpack(pk)["margin_bends"][..., :-1, 0], 0.24, atol=1e-14)
+    rng = np.random.default_rng(4)
+    worst_trilinear = 0.0
+    # the cells of the first two ty steps: the slot holds a contact at a corner of each
+    for q in rng.uniform(0.0, 1.0, (400, 3)) * (np.array(shape) - 1) * [2 / 3, 1, 1]:
+        got, _ = _geometry(pk, q)
+        np.testing.assert_allclose(got[PI["margin"]], _bent_margin(*q), rtol=0, atol=1e-12)
+        cell = np.minimum(np.floor(q).astype(int), np.array(shape) - 2)
+        t = q - cell
+        tri = sum(np.prod(np.where(c, t, 1.0 - t)) * _bent_margin(*(cell + c))
+                  for c in map(np.array, np.ndindex(2, 2, 2)))
+        worst_trilinear = max(worst_trilinear, abs(tri - _bent_margin(*q)))
+    assert worst_trilinear > 0.025
+    capped = np.where(m > 1.0, layout.MARGIN_CAP, m)
+    bends = layout.margin_bends(capped[..., None], axes[2])[..., 0]
+    d2 = capped[:, :, :-2] - 2 * capped[:, :, 1:-1] + capped[:, :, 2:]
+    assert np.all(bends[:, :, 1:-1][(capped[:, :, :-2] == layout.MARGIN_CAP)
+                                    | (capped[:, :, 2:] == layout.MARGIN_CAP)] == 0.0)
+    assert np.any(bends[:, :, 1:-1] == d2)

@@ -20,6 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from lookup.format import POSE_FIELDS
+from lookup.layout import MARGIN_CAP
 
 
 def _find(parent: np.ndarray, i: int) -> int:
@@ -367,7 +368,8 @@ def fold_seeds(values: dict[str, np.ndarray], present: np.ndarray,
     return out, crossings
 
 
-def fold_distance(present: np.ndarray, crossings: list[tuple], far: float = 2.0) -> np.ndarray:
+def fold_distance(present: np.ndarray, crossings: list[tuple], far: float = MARGIN_CAP
+                  ) -> np.ndarray:
     """Signed distance (grid steps, in index space) of every node to its slot's fold surface,
     > 0 where the slot holds a contact: the table's ``margin``, whose trilinear interpolation
     then crosses zero where the folds cross the cell's edges (exactly for a plane).
