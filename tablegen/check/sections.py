@@ -217,8 +217,10 @@ SWEEP_AB = (0.1, 0.3, 1.0, 3.0, 10.0)
 """ellipse ratios a/b of the pure-creepage sweeps (those inside the table's range are swept)"""
 SWEEP_RANGE = (1e-2, 1e4)
 """reduced creepage u of the sweeps, from the linear regime to full sliding (-)"""
-SWEEP_POINTS = 80
-"""log-spaced points per sweep"""
+SWEEP_POINTS = 400
+"""log-spaced points per sweep: 400 resolve the sharp turn of a slender ellipse's pure-spin
+curve (at a/b = 10 the √(a/b)-weighted table errs 1.35 % of mu N there, which 80 points
+stepped over: 0.69 %)"""
 #: The sweeps: name -> the reduced creepages (ux, uy, uphi) at magnitude u (spin unweighted).
 SWEEPS = {"xi": (1.0, 0.0, 0.0), "eta": (0.0, 1.0, 0.0), "phi": (0.0, 0.0, 1.0),
           "eta_phi": (0.0, 1.0, 1.0)}
