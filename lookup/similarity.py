@@ -122,8 +122,8 @@ SLIDING_MAGNITUDE = 1e12
 def spin_extra(a_over_b: float, q: float) -> float:
     """The spin weight's factor beyond sqrt(a/b): (a/b)^(q - 0.5) for a/b > 1, 1 below:
     continuous at a/b = 1. The default exponents take square roots (q = 0.75: two; q = 0.5:
-    none), which cost a third of the exp and log of any other q (the branch goes the same
-    way for every query of a table)."""
+    none): +9 ns per creep lookup where an exp and a log cost +19 ns (`tablegen bench`); any
+    other q takes those (the branch goes the same way for every query of a table)."""
     r = max(a_over_b, 1.0)
     if q == 0.75:
         return math.sqrt(math.sqrt(r))
