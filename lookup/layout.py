@@ -292,7 +292,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     rounded to 1.5e-5 of each output's largest |value|, two orders below the table's own
     interpolation and FASTSIM errors; a quarter of the bytes of float64); axes increasing;
     ``creep_scale`` c of s = m/(m + c); ``spin_exponent`` q of the spin weight
-    (`lookup.similarity.spin_weight`); ``G`` shear modulus (Pa); ``kalker_log_ab`` (n,)
+    (`lookup.similarity.spin_weight`; the default 0.5 is sqrt(a/b) on both sides of a/b = 1);
+    ``G`` shear modulus (Pa); ``kalker_log_ab`` (n,)
     uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22, c23 there (the table's kalker/ group).
     """
     axes = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in

@@ -106,6 +106,8 @@ def test_info_toml_rebuilds_the_table(tmp_path, quick_table):
     ('ty = "3:1:1"\n', r"b\.toml: ty = '3:1:1': --ty: inverted range"),
     ('gauge-depth = "14"\n', r"b\.toml: gauge-depth = '14': expected a number"),
     ('fastsim-scheme = "euler"\n', r"b\.toml: fastsim-scheme = 'euler': expected midpoint or"),
+    ("creep-spin-exponent = 2.5\n", r"b\.toml: creep-spin-exponent = 2\.5: expected a number "
+                                   r"in \[0, 2\]"),
     ('out = "t.zarr"\n', r"b\.toml: 'out' is not part of the build configuration: give --out"),
     ("[material]\nyoung = 205\n", r"b\.toml: \[material\]: the file is one flat table"),
     ("young = \n", r"b\.toml: not valid TOML"),

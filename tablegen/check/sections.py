@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from lookup import Table
+from lookup.similarity import spin_weight
 from tablegen.check.sampling import (
     CREEP_RANGE,
     LOAD_RANGE,
@@ -191,8 +192,9 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
         fx, fy, mz = _in_chunks(model.creep.normalised, (ux, uy, uphi, ab), bar)
     ef = np.hypot(got.fx - fx, got.fy - fy)
     em = np.abs(got.mz - mz)
-    w = uphi * np.sqrt(ab) * np.exp((table.creep_spin_exponent - 0.5) * np.maximum(lab, 0.0))
-    m = np.abs(ux) + np.abs(uy) + np.abs(w)  # the table's coordinates (lookup.similarity)
+    q = table.creep_spin_exponent
+    w = uphi * np.array([spin_weight(float(r), q) for r in ab])  # the table's coordinates
+    m = np.abs(ux) + np.abs(uy) + np.abs(w)
     s_map = np.where(np.isfinite(m), m / (m + c), 1.0)
     sigma = np.where(m > 0, w / np.where(m > 0, m, 1.0), 0.0)
     order = np.argsort(-ef)[:NWORST]

@@ -174,14 +174,17 @@ class ConfigCommand(click.Command):
 
 def _check_settings(path: Path, s: dict[str, Any]) -> None:
     """Range checks of the `FILE_KEYS` settings (the dataclasses check them again in SI)."""
+    from lookup.format import SPIN_EXPONENT_RANGE
     from tablegen.mechanics.fastsim import Bound, Scheme
 
+    q_lo, q_hi = SPIN_EXPONENT_RANGE
     rules = {"gauge-depth": (lambda v: 0 < v < 50, "a depth in mm (0 .. 50)"),
              "creep-ab-min": (lambda v: 0 < v < s.get("creep-ab-max", 30.0),
                               "0 < creep-ab-min < creep-ab-max (default 30)"),
              "creep-ab-max": (lambda v: v > s.get("creep-ab-min", 1 / 30), "above creep-ab-min"),
              "creep-scale": (lambda v: v > 0, "a positive number"),
-             "creep-spin-exponent": (lambda v: 0 <= v <= 2, "a number in [0, 2]"),
+             "creep-spin-exponent": (lambda v: q_lo <= v <= q_hi,
+                                     f"a number in [{q_lo:g}, {q_hi:g}]"),
              "fastsim-scheme": (lambda v: v in get_args(Scheme), " or ".join(get_args(Scheme))),
              "fastsim-bound": (lambda v: v in get_args(Bound), " or ".join(get_args(Bound))),
              "wheelset-y-step": (lambda v: 0 < v <= 1, "a spacing in mm (0 .. 1)"),
