@@ -44,8 +44,10 @@ FORMAT_NAME = "wheelrail-table"
 #: continued slots, native HDF5 attributes and dimension scales, zarr consolidated metadata,
 #: creep/component labels; 4: the sheared pose axis ty_eff = ty + pose_shear * roll; 5: the
 #: continued values next to a fold hold the fields' linear part (the fold weights' input); 6: the
-#: creep table's spin weight (a/b)^q above a/b = 1, root attribute creep_spin_exponent.
-FORMAT_VERSION = 6
+#: creep table's spin weight (a/b)^q above a/b = 1, root attribute creep_spin_exponent; 7: the
+#: creep map's magnitude exponent and s power, and the split of the s axis (root attributes
+#: creep_magnitude_exponent, creep_s_power, creep_s_split).
+FORMAT_VERSION = 7
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -65,6 +67,9 @@ REQUIRED_ATTRS: tuple[str, ...] = (
     "units",
     "creep_scale",
     "creep_spin_exponent",
+    "creep_magnitude_exponent",
+    "creep_s_power",
+    "creep_s_split",
     "pose_shear",
     "manifest",
     "build_identity",
@@ -207,6 +212,14 @@ CREEP_SCALE_ATTR = "creep_scale"
 #: (sqrt(a/b) below; `lookup.similarity.spin_weight`), in [SPIN_EXPONENT_RANGE].
 CREEP_SPIN_ATTR = "creep_spin_exponent"
 SPIN_EXPONENT_RANGE = (0.0, 2.0)
+#: Root attributes of the creep map's magnitude axis (`lookup.similarity`): the exponent qm of
+#: the magnitude's spin weight (in [SPIN_EXPONENT_RANGE]), the power p >= 1 of
+#: s = 1 - (c/(M + c))^(1/p) (at most S_POWER_MAX), and the s node at which the creep block
+#: splits its s axis (0: none; else 2 .. n_s - 3).
+CREEP_QM_ATTR = "creep_magnitude_exponent"
+CREEP_SPOW_ATTR = "creep_s_power"
+CREEP_SPLIT_ATTR = "creep_s_split"
+S_POWER_MAX = 4.0
 
 #: Kalker's coefficients as functions of ln(a/b) alone (at the table's Poisson ratio), on a
 #: uniform axis (group ``kalker``): the forces take c11, c22, c23 from here by linear
@@ -478,11 +491,20 @@ def check_root_attrs(attrs: Mapping[str, Any], where: str, verify: bool = True) 
     scale = attrs[CREEP_SCALE_ATTR]
     if not _number(scale) or not scale > 0:
         raise TableError(f"{where}: root attribute {CREEP_SCALE_ATTR}={scale!r} must be > 0")
-    q = attrs[CREEP_SPIN_ATTR]
     lo, hi = SPIN_EXPONENT_RANGE
-    if not _number(q) or not lo <= q <= hi:
-        raise TableError(f"{where}: root attribute {CREEP_SPIN_ATTR}={q!r} must be a number in "
-                         f"[{lo:g}, {hi:g}]")
+    for key in (CREEP_SPIN_ATTR, CREEP_QM_ATTR):
+        q = attrs[key]
+        if not _number(q) or not lo <= q <= hi:
+            raise TableError(f"{where}: root attribute {key}={q!r} must be a number in "
+                             f"[{lo:g}, {hi:g}]")
+    p = attrs[CREEP_SPOW_ATTR]
+    if not _number(p) or not 1.0 <= p <= S_POWER_MAX:
+        raise TableError(f"{where}: root attribute {CREEP_SPOW_ATTR}={p!r} must be a number in "
+                         f"[1, {S_POWER_MAX:g}]")
+    j = attrs[CREEP_SPLIT_ATTR]
+    if not _number(j) or j != int(j) or j < 0:
+        raise TableError(f"{where}: root attribute {CREEP_SPLIT_ATTR}={j!r} must be 0 or a node "
+                         "index >= 2")
 
 
 def check_array(name: str, values: np.ndarray, entry: Mapping[str, Any], where: str) -> None:

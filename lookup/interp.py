@@ -39,9 +39,9 @@ import numba
 
 from lookup._intrinsics import blend_creep, blend_rows, int16_words, load, lowest_bit
 from lookup.layout import (
+    s_ghosts,
     CELL_WORDS,
     CREEP_NOUT,
-    CREEP_S_GHOSTS,
     CREEP_SIGMA_GHOSTS,
     FOLD_RESIDUAL,
     H_A,
@@ -78,7 +78,10 @@ from lookup.layout import (
     H_SCALE,
     H_SHEAR,
     H_SIGMA,
+    H_QM,
     H_SPIN,
+    H_SPOW,
+    H_SSPLIT,
     H_T,
     H_TY,
     H_TYHI,
@@ -98,17 +101,19 @@ from lookup.similarity import (
     creep_coordinates,
     hertz_weighted_creepages,
     spin_extra,
+    weight_ratio,
     weighted_coordinates,
 )
 
 #: The creep table's header words a query needs (`creep_header`), a plain tuple: node counts
 #: and offsets of ln(a/b), s, t, sigma, int16 index of F in `int16_words` (pk), scale c,
-#: 1/steps (0: bisect), spin exponent q. Its items by name (a namedtuple made creep_kernel
-#: twice as slow):
+#: 1/steps (0: bisect), the creep map's spin exponent q, magnitude exponent qm and power p
+#: (`lookup.similarity`), the s node at which the s axis splits (0: none). Its items by name
+#: (a namedtuple made creep_kernel twice as slow):
 CREEP_HEADER = ("nab", "ns", "nt", "nsig", "o_ab", "o_s", "o_t", "o_sig", "o_f", "scale",
-                "h_ab", "h_s", "h_t", "h_sig", "spin")
-_HD_NAB, _HD_OAB, _HD_SCALE, _HD_SPIN = (CREEP_HEADER.index(n)
-                                         for n in ("nab", "o_ab", "scale", "spin"))
+                "h_ab", "h_s", "h_t", "h_sig", "spin", "qm", "pow", "split")
+_HD_NAB, _HD_OAB, _HD_SCALE, _HD_SPIN, _HD_QM, _HD_POW = (
+    CREEP_HEADER.index(n) for n in ("nab", "o_ab", "scale", "spin", "qm", "pow"))
 
 
 @numba.njit(cache=True, inline="always")
@@ -190,7 +195,7 @@ def creep_header(pk):
     return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
             int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 4 * int(pk[H_F]),
             pk[H_SCALE], pk[H_INVH_AB], pk[H_INVH_S], pk[H_INVH_T], pk[H_INVH_SIGMA],
-            pk[H_SPIN])
+            pk[H_SPIN], pk[H_QM], pk[H_SPOW], int(pk[H_SSPLIT]))
 
 
 @numba.njit(cache=True, inline="always")
@@ -211,15 +216,17 @@ def _creep_locate(pk, hd, lab, s, t, sigma):
     """Creep cell of table coordinates: (p, t0, t1, t2, t3) with ``p`` the index in
     `int16_words` (pk) of the first of the 16 rows the query reads: node i0 of ln(a/b), i2 of
     t, the stencil's first node i1 - 1 of s and i3 - 1 of the sigma half holding the cell (the
-    extended block, `lookup.layout.creep_extended`: in it s node i is i + 1, sigma node i of
-    the lower half i + 1, of the upper half i + 4)."""
-    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3, _ = hd
+    extended block, `lookup.layout.creep_extended`: in it sigma node i of the lower half is
+    i + 1, of the upper half i + 4; s node i is i + 1, or with a split at node j, i + 1 in
+    the part below j and i + 4 above it)."""
+    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3, _, _, _, split = hd
     i0, t0, _ = locate(pk, oab, nab, h0, lab)
     i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
     i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
     i3, t3 = _locate_inner(pk, o_sig, nsig, h3, sigma)
     i3 += 3 if 2 * i3 >= nsig - 1 else 0  # the upper half, 3 ghosts further on
-    row = ((i0 * nt + i2) * (ns + CREEP_S_GHOSTS) + i1) * (nsig + CREEP_SIGMA_GHOSTS) + i3
+    i1 += 3 if split > 0 and i1 >= split else 0  # above the s split, 3 ghosts further on
+    row = ((i0 * nt + i2) * (ns + s_ghosts(split)) + i1) * (nsig + CREEP_SIGMA_GHOSTS) + i3
     return o_f + row * CREEP_NOUT, t0, t1, t2, t3
 
 
@@ -234,8 +241,8 @@ def creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     a/b is NaN.
     """
     lab, ab, outside = _creep_ratio(pk, hd, math.log(a_over_b), a_over_b)
-    s, t, sigma, sign_x, sign_y = creep_coordinates(ux, uy, uphi, ab, hd[_HD_SCALE],
-                                                    hd[_HD_SPIN])
+    s, t, sigma, sign_x, sign_y = creep_coordinates(
+        ux, uy, uphi, ab, (hd[_HD_SCALE], hd[_HD_SPIN], hd[_HD_QM], hd[_HD_POW]))
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 
@@ -248,8 +255,10 @@ def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
     lab, ab, outside = _creep_ratio(pk, hd, lab, a_over_b)
     if outside:
         w *= math.sqrt(ab / a_over_b)
-    w *= spin_extra(ab, hd[_HD_SPIN])
-    s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, hd[_HD_SCALE])
+    q = hd[_HD_SPIN]
+    w *= spin_extra(ab, q)
+    s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, weight_ratio(ab, q, hd[_HD_QM]),
+                                                       hd[_HD_SCALE], hd[_HD_POW])
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 
@@ -259,7 +268,7 @@ def creep_strides(pk):
     """Strides (int16 values) of the extended creep block along ln(a/b) (0 for a one-node
     ln(a/b)), t and s."""
     d2 = CREEP_NOUT * (int(pk[H_NSIGMA]) + CREEP_SIGMA_GHOSTS)
-    d1 = d2 * (int(pk[H_NS]) + CREEP_S_GHOSTS)
+    d1 = d2 * (int(pk[H_NS]) + s_ghosts(int(pk[H_SSPLIT])))
     d0 = d1 * int(pk[H_NT]) if pk[H_NAB] > 1.0 else 0
     return d0, d1, d2
 

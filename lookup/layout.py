@@ -96,7 +96,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 11
+PACK_VERSION = 12
 #: Header words (float64 each; counts and offsets are exact integers). The first pose axis
 #: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
@@ -120,6 +120,9 @@ H_BEND = 42  # offset of the yaw bends of the clearance (`yaw_bends`)
 #: (`lookup.similarity.spin_weight`)
 H_SPIN = 43
 H_MBEND = 44  # offset of the yaw bends of the fold margin (`margin_bends`)
+#: the creep map's magnitude exponent qm and s power p (`lookup.similarity`), and the s node j
+#: at which the creep block splits its s axis (0: none; `creep_extended`)
+H_QM, H_SPOW, H_SSPLIT = 45, 46, 47
 HEADER = 48
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
@@ -139,7 +142,7 @@ MAX_SLOTS = 52
 CREEP_NOUT = 3
 #: Ghost nodes the extended creep block adds to the s axis (one per end) and to sigma (two
 #: halves with one per end, less the shared node 0: `creep_extended`).
-CREEP_S_GHOSTS, CREEP_SIGMA_GHOSTS = 2, 5
+CREEP_SIGMA_GHOSTS = 5
 #: Largest |int16| of the creep block, the quanta kept free below it for the ghosts of the
 #: rounded nodes (`creep_quantised`), and the block's closing zeros.
 CREEP_QMAX, CREEP_QMARGIN, CREEP_PAD = 32767, 32, 16
@@ -247,42 +250,65 @@ def _ghosts(v: np.ndarray, axis: int) -> np.ndarray:
     return np.moveaxis(np.concatenate([lo[None], v, hi[None]]), 0, axis)
 
 
-def creep_extended(F: np.ndarray) -> np.ndarray:
+@numba.njit(cache=True, inline="always")
+def s_ghosts(split: int) -> int:
+    """Ghost rows of the extended creep block along s: 2, or 5 with a split (`creep_extended`)."""
+    return 5 if split > 0 else 2
+
+
+def creep_extended(F: np.ndarray, split: int = 0) -> np.ndarray:
     """The creep block's node values before quantisation: ``F`` (nab, ns, nt, nsigma, 3) on the
     table's nodes (nsigma odd, node (nsigma - 1)/2 at sigma = 0) to (nab, nt, ns + 2,
     nsigma + 5, 3): t before s, s with its ghosts, sigma as the halves [-1, 0] and [0, 1], each
-    with its ghosts (`_ghosts`), side by side (`creep_nodes` is the inverse)."""
+    with its ghosts (`_ghosts`), side by side (`creep_nodes` is the inverse). With ``split`` =
+    j > 0, s too is two parts, nodes [0, j] and [j, ns - 1], each with its ghosts (ns + 5 rows):
+    no cubic spans node j, where FASTSIM's spin kink lies (`lookup.similarity`)."""
     c = (F.shape[3] - 1) // 2
     E = np.transpose(np.asarray(F, dtype=np.float64), (0, 2, 1, 3, 4))
-    E = _ghosts(E, 2)
-    return np.concatenate([_ghosts(E[:, :, :, :c + 1], 3), _ghosts(E[:, :, :, c:], 3)], axis=3)
+    E = _split_ghosts(E, 2, split) if split > 0 else _ghosts(E, 2)
+    return _split_ghosts(E, 3, c)
 
 
-def creep_nodes(E: np.ndarray) -> np.ndarray:
-    """The node values (nab, ns, nt, nsigma, 3) of an extended creep block (`creep_extended`)."""
-    c = (E.shape[3] - 5) // 2
-    E = E[:, :, 1:-1]
-    F = np.concatenate([E[:, :, :, 1:c + 2], E[:, :, :, c + 5:-1]], axis=3)
+def _split_ghosts(v: np.ndarray, axis: int, j: int) -> np.ndarray:
+    """``v`` as its parts [0, j] and [j, n - 1] along ``axis``, each with its ghosts."""
+    lo = np.take(v, np.arange(j + 1), axis=axis)
+    hi = np.take(v, np.arange(j, v.shape[axis]), axis=axis)
+    return np.concatenate([_ghosts(lo, axis), _ghosts(hi, axis)], axis=axis)
+
+
+def _split_nodes(E: np.ndarray, axis: int, j: int) -> np.ndarray:
+    """The nodes of a `_split_ghosts` block along ``axis`` (split at node j)."""
+    n = E.shape[axis] - 5
+    keep = np.r_[1:j + 2, j + 5:n + 4]
+    return np.take(E, keep, axis=axis)
+
+
+def creep_nodes(E: np.ndarray, split: int = 0) -> np.ndarray:
+    """The node values (nab, ns, nt, nsigma, 3) of an extended creep block (`creep_extended`,
+    s split at node ``split``, 0: none)."""
+    F = _split_nodes(E, 3, (E.shape[3] - 5) // 2)
+    F = _split_nodes(F, 2, split) if split > 0 else F[:, :, 1:-1]
     return np.transpose(F, (0, 2, 1, 3, 4))
 
 
-def creep_quantised(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def creep_quantised(F: np.ndarray, split: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """``creep_extended(F)`` as int16 and the scale of each output (value = q * scale): the
     nodes rounded to nearest, the ghosts the exact integer quadratics of the rounded nodes
     (3 q1 - 3 q2 + q3: a ghost adds no rounding of its own, so the block is exact for what its
     nodes sample), the scale such that the largest |value| of an output, ghosts included, is
     CREEP_QMAX - CREEP_QMARGIN quanta (rounding the nodes moves a ghost by 3.5 quanta at most,
     a corner ghost of both axes by 24.5)."""
-    top = np.max(np.abs(creep_extended(F)), axis=(0, 1, 2, 3))
+    top = np.max(np.abs(creep_extended(F, split)), axis=(0, 1, 2, 3))
     scale = np.where(top > 0.0, top / (CREEP_QMAX - CREEP_QMARGIN), 1.0)
-    return creep_extended(np.rint(F / scale)).astype(np.int16), scale
+    return creep_extended(np.rint(F / scale), split).astype(np.int16), scale
 
 
 def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          valid: np.ndarray, log_ab: np.ndarray, s: np.ndarray, t: np.ndarray,
          sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
          kalker_log_ab: np.ndarray, kalker_c: np.ndarray, shear: float = 0.0,
-         spin_exponent: float = 0.5) -> np.ndarray:
+         spin_exponent: float = 0.5, magnitude_exponent: float | None = None,
+         s_power: float = 1.0, s_split: int = 0) -> np.ndarray:
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
     ``ty`` is the first pose axis, ty_eff = ty + ``shear`` roll (m/rad; 0: a plain ty axis);
@@ -291,8 +317,10 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     ``F`` (nab, ns, nt, nsigma, 3), finite, nsigma odd, held as int16 (`creep_quantised`:
     rounded to 1.5e-5 of each output's largest |value|, two orders below the table's own
     interpolation and FASTSIM errors; a quarter of the bytes of float64); axes increasing;
-    ``creep_scale`` c of s = m/(m + c); ``spin_exponent`` q of the spin weight
-    (`lookup.similarity.spin_weight`; the default 0.5 is sqrt(a/b) on both sides of a/b = 1);
+    ``creep_scale`` c, ``spin_exponent`` q, ``magnitude_exponent`` qm (None: q) and
+    ``s_power`` p: the creep map (`lookup.similarity`; the defaults are sqrt(a/b) on both
+    sides of a/b = 1 and s = M/(M + c)); ``s_split`` the s node at which the creep block
+    splits its s axis (0: none, else 2 <= j <= ns - 3; `creep_extended`);
     ``G`` shear modulus (Pa); ``kalker_log_ab`` (n,)
     uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22, c23 there (the table's kalker/ group).
     """
@@ -324,7 +352,13 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     F = np.asarray(F, dtype=np.float64)
     if not np.all(np.isfinite(F)):
         raise ValueError("creep F holds values that are not finite")
-    q, fscale = creep_quantised(F)
+    qm = spin_exponent if magnitude_exponent is None else magnitude_exponent
+    if not all(math.isfinite(v) for v in (spin_exponent, qm, s_power)) or s_power < 1.0:
+        raise ValueError(f"creep map: exponents {spin_exponent!r}, {qm!r} and power "
+                         f"{s_power!r} must be finite, the power >= 1")
+    if s_split != int(s_split) or not (s_split == 0 or 2 <= s_split <= ns - 3):
+        raise ValueError(f"creep s split {s_split!r}: 0 or a node 2 .. {ns - 3}")
+    q, fscale = creep_quantised(F, int(s_split))
     i16 = np.zeros(-(-(q.size + CREEP_PAD) // 4) * 4, dtype=np.int16)
     i16[:q.size] = q.ravel()
     kx = np.asarray(kalker_log_ab, dtype=np.float64).ravel()
@@ -346,9 +380,7 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     head[H_INVH:H_INVH + len(PACK_AXES)] = [inv_step(a) for a in axes]
     head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
     head[H_FQ:H_FQ + CREEP_NOUT] = fscale
-    if not math.isfinite(spin_exponent):
-        raise ValueError(f"creep spin exponent {spin_exponent!r} is not finite")
-    head[H_SPIN] = spin_exponent
+    head[[H_SPIN, H_QM, H_SPOW, H_SSPLIT]] = (spin_exponent, qm, s_power, s_split)
     if not math.isfinite(shear):
         raise ValueError(f"pose shear {shear!r} m/rad is not finite")
     box = pose_box((axes[0][0], axes[0][-1]), (axes[1][0], axes[1][-1]), shear)
@@ -393,8 +425,8 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         "cells": tuple(max(m - 1, 1) for m in p3) + (CELL_WORDS,),
         "bends": p3 + (n["slot"],), "margin_bends": p3 + (n["slot"],),
         "log_ab": (n["ab"],), "s": (n["s"],), "t": (n["t"],), "sigma": (n["sigma"],),
-        "F_int16": (n["ab"], n["t"], n["s"] + CREEP_S_GHOSTS, n["sigma"] + CREEP_SIGMA_GHOSTS,
-                    CREEP_NOUT),
+        "F_int16": (n["ab"], n["t"], n["s"] + s_ghosts(int(pk[H_SSPLIT])),
+                    n["sigma"] + CREEP_SIGMA_GHOSTS, CREEP_NOUT),
         "kalker": (int(pk[H_NK]), KALKER_RECORD),
     }  # fmt: skip
     heads = dict(ty=H_TY, roll=H_ROLL, yaw=H_YAW, records_a=H_A, records_b=H_B, cells=H_CELLS,
@@ -409,7 +441,7 @@ def unpack(pk: np.ndarray) -> dict[str, np.ndarray]:
         else:
             out[name] = pk[off:off + size].reshape(shape)
     out["F_scale"] = pk[H_FQ:H_FQ + CREEP_NOUT].copy()
-    out["F"] = creep_nodes(out["F_int16"] * out["F_scale"])
+    out["F"] = creep_nodes(out["F_int16"] * out["F_scale"], int(pk[H_SSPLIT]))
     a, b = out["records_a"], out["records_b"]
     out["held"] = a[..., P_K] != 0.0
     out["values"] = np.concatenate([a, b[..., :NFIELD - RECORD_A]], axis=-1)
@@ -492,9 +524,14 @@ def creep_spans_ok(pk):
     nab, ns, nt, nsig = pk[H_NAB], pk[H_NS], pk[H_NT], pk[H_NSIGMA]
     length = pk[H_LENGTH]
     lim = 1e15
-    words = 0.25 * (nab * nt * (ns + CREEP_S_GHOSTS) * (nsig + CREEP_SIGMA_GHOSTS) * CREEP_NOUT
+    split = pk[H_SSPLIT]
+    ghosts = 5.0 if split > 0.0 else 2.0
+    words = 0.25 * (nab * nt * (ns + ghosts) * (nsig + CREEP_SIGMA_GHOSTS) * CREEP_NOUT
                     + CREEP_PAD)
     return ((nab >= 1.0) & (ns >= 2.0) & (nt >= 2.0) & (nsig >= 3.0) & (nab < lim)
+            & ((split == 0.0) | ((split >= 2.0) & (split <= ns - 3.0)
+                                 & (split == math.floor(split))))
+            & (pk[H_SPOW] >= 1.0) & (pk[H_SPOW] < lim) & (abs(pk[H_QM]) < lim)
             & (ns < lim) & (nt < lim) & (nsig < lim)
             & _span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
             & _span(pk, H_T, nt, length) & _span(pk, H_SIGMA, nsig, length)

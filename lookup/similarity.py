@@ -30,28 +30,44 @@ symmetry ``u -> -u`` (``f -> -f``) and the mirror ``(ux, uy, uphi) -> (ux, -uy, 
 (``(fx, fy, mz) -> (fx, -fy, -mz)``), the table coordinates are
 
     w = uphi k(a/b)               (the spin weighted, :func:`spin_weight`)
-    m = ux + uy + |w|             (L1 magnitude),   s = m / (m + c)  in [0, 1]
+    m = ux + uy + |w|             (L1 magnitude)
     t = uy / (ux + uy)            in [0, 1]   (share of lateral creep; 0 when ux = uy = 0)
     sigma = w / m                 in [-1, 1]  (share of spin; 0 when m = 0)
+    M = ux + uy + |w| r(a/b)      (the magnitude of the s axis, r = :func:`weight_ratio`)
+    s = 1 - (c / (M + c))^(1/p)   in [0, 1]   (:func:`magnitude_axis`; p = 1: M / (M + c))
 
-with the scale ``c > 0`` and the spin weight ``k(a/b) = sqrt(a/b)`` for ``a/b <= 1``,
-``(a/b)^q`` above, ``q`` the table's spin exponent (root attribute ``creep_spin_exponent``;
-0.75 for FASTSIM tables, 0.5 for exact ones). Spin enters the marching as ``-uphi Y`` along x
-and ``(a/b) uphi X`` along y; weighting it by ``sqrt(a/b)`` balances the two for slender
-ellipses (measured: the interpolation error at a/b = 10-30 drops about fourfold), and a
-larger exponent on the slender side moves the spin features of a/b > 1 closer to the same
-place on the box (measured on 4000 random samples of the default FASTSIM grid: p99 0.41 ->
-0.31 %, max 2.1 -> 1.8 % of mu N; no change below a/b = 1, where the weight is the same).
-The weight is continuous at a/b = 1, a node of the default ln(a/b) axis. Every limit is a
-point of this compact box: ``s = 1`` is full sliding in the direction given by
-``(t, sigma)``, so the normalised forces are continuous on the whole box (an axis per
-creepage, ``u / (|u| + c)`` each, is not: at two infinite creepages the limit depends on
-their ratio, which such axes cannot resolve). In the linear regime the forces are ``m``
-times a function that is linear in ``t`` and in ``|sigma|`` on each side of ``sigma = 0``,
-which the creep interpolant reproduces along t and sigma (`lookup.interp`: linear in t,
-cubic in each sigma half); along s it interpolates m = c s/(1 - s), which is no polynomial.
-The ``s = 1`` nodes are evaluated at ``m = SLIDING_MAGNITUDE``, where FASTSIM saturates
-every element.
+The creep map ``cmap = (c, q, qm, p)`` of a table (root attributes ``creep_scale``,
+``creep_spin_exponent``, ``creep_magnitude_exponent``, ``creep_s_power``) holds the scale
+``c > 0``, the spin exponent ``q`` of the weight ``k(a/b) = sqrt(a/b)`` for ``a/b <= 1``,
+``(a/b)^q`` above, the magnitude's exponent ``qm`` (its spin weight is ``(a/b)^qm`` above
+a/b = 1, so ``r = max(a/b, 1)^(qm - q)``) and the power ``p >= 1`` of the s axis.
+
+- FASTSIM tables: q = 0.75, qm = 1, p = 4/3, c = 2.732 (`tablegen.table.grid.CreepGrid`).
+  FASTSIM's lateral spin traction has the parabolic bound's shape, so under pure spin its
+  strips saturate at once where ``(a/b) uphi = 8/3``: a kink of the force curves, sharpest
+  for slender ellipses (the slope of Fy jumps by 0.19 at a/b = 10, 0.35 at 30;
+  `tablegen.table.grid.FASTSIM_SPIN_KINK`). With qm = 1 that kink lies at M = 8/3 at every
+  a/b >= 1; c = 2.732 puts it at s = 0.4, a node at which the table splits the s axis (root
+  attribute ``creep_s_split``, `lookup.layout.creep_extended`), so that no cubic spans it.
+  The power p = 4/3 packs the nodes towards full sliding, where under spin the forces
+  approach their limit like (1 - s) ln(1/(1 - s)) at p = 1 (infinite slope).
+- Exact tables: q = qm = 0.5, p = 1, c = 3, no split (the shipped exact creep table's map:
+  the exact theory has no such kink).
+
+Weighting the spin by sqrt(a/b) balances its two traction terms (``-uphi Y`` along x, ``(a/b)
+uphi X`` along y) for slender ellipses (measured: the interpolation error at a/b = 10-30 drops
+about fourfold), and q = 0.75 moves the spin features of a/b > 1 closer to the same place on
+the sigma axis (4000 random samples of the default FASTSIM grid: p99 0.41 -> 0.31 %, max 2.1
+-> 1.8 % of mu N; no change below a/b = 1, where the weight is the same). The weights are
+continuous at a/b = 1, a node of the default ln(a/b) axis. Every limit is a point of this
+compact box: ``s = 1`` is full sliding in the direction given by ``(t, sigma)``, so the
+normalised forces are continuous on the whole box (an axis per creepage, ``u / (|u| + c)``
+each, is not: at two infinite creepages the limit depends on their ratio, which such axes
+cannot resolve). In the linear regime the forces are ``m`` times a function that is linear in
+``t`` and in ``|sigma|`` on each side of ``sigma = 0``, which the creep interpolant reproduces
+along t and sigma (`lookup.interp`: linear in t, cubic in each sigma half); along s it
+interpolates the magnitude as a function of s, which is no polynomial. The ``s = 1`` nodes
+are evaluated at ``M = SLIDING_MAGNITUDE``, where FASTSIM saturates every element.
 
 Spin convention: at every public boundary (:func:`reduced_creepages`,
 :func:`hertz_reduced_creepages`, :func:`creep_coordinates`, :func:`creep_from_coordinates`,
@@ -70,7 +86,8 @@ import numba
 
 __all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages",
            "hertz_weighted_creepages", "creep_coordinates", "weighted_coordinates",
-           "creep_from_coordinates", "spin_weight", "spin_extra", "SLIDING_MAGNITUDE"]
+           "creep_from_coordinates", "spin_weight", "spin_extra", "weight_ratio",
+           "magnitude_axis", "SLIDING_MAGNITUDE"]
 
 
 @numba.njit(cache=True)
@@ -115,7 +132,7 @@ def reduced_creepages(
 
 
 SLIDING_MAGNITUDE = 1e12
-"""L1 magnitude m at which the s = 1 (full sliding) nodes of a creep table are evaluated."""
+"""Magnitude M at which the s = 1 (full sliding) nodes of a creep table are evaluated."""
 
 
 @numba.njit(cache=True)
@@ -137,6 +154,35 @@ def spin_weight(a_over_b: float, q: float) -> float:
     """The table's spin weight k(a/b) (module docstring): sqrt(a/b) for a/b <= 1, (a/b)^q
     above, ``q`` the table's spin exponent."""
     return math.sqrt(a_over_b) * spin_extra(a_over_b, q)
+
+
+@numba.njit(cache=True)
+def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
+    """r = max(a/b, 1)^(qm - q): the magnitude's spin weight over the table's (module
+    docstring), 1 when qm = q; two square roots for qm - q = 0.25 (the FASTSIM default)."""
+    if qm == q:
+        return 1.0
+    r = max(a_over_b, 1.0)
+    if qm - q == 0.25:
+        return math.sqrt(math.sqrt(r))
+    return math.exp((qm - q) * math.log(r))
+
+
+@numba.njit(cache=True)
+def magnitude_axis(M: float, c: float, p: float) -> float:
+    """s = 1 - (c / (M + c))^(1/p) of a magnitude M >= 0 (scale ``c``, power ``p``): M / (M +
+    c) for p = 1; for p = 4/3 two square roots and the factorisation 1 - z^3 = (1 - z^4) (1 +
+    z + z^2) / (1 + z + z^2 + z^3), z = (c / (M + c))^(1/4), which keeps s's relative
+    precision at small M; else an exp and a log."""
+    s1 = M / (M + c)
+    if p == 1.0:
+        return s1
+    x = c / (M + c)
+    if p == 4.0 / 3.0:
+        z = math.sqrt(math.sqrt(x))
+        z2 = z * z
+        return s1 * (1.0 + z + z2) / (1.0 + z + z2 + z2 * z)
+    return -math.expm1(math.log(x) / p)
 
 
 @numba.njit(cache=True)
@@ -186,9 +232,9 @@ def hertz_weighted_creepages(a: float, b: float, N: float, mu: float, G: float, 
 
 
 @numba.njit(cache=True)
-def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: float, q: float):
-    """Creep-table coordinates of reduced creepages at ellipse ratio a/b, scale ``c`` and spin
-    exponent ``q`` (module docstring).
+def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, cmap):
+    """Creep-table coordinates of reduced creepages at ellipse ratio a/b and creep map ``cmap
+    = (c, q, qm, p)`` (module docstring).
 
     Returns ``(s, t, sigma, sign_x, sign_y)``: ``fx`` of the query is ``sign_x`` times the
     table's, ``fy`` and ``mz`` are ``sign_y`` times. Infinite components give ``s = 1`` and
@@ -196,13 +242,16 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, c: flo
     finite spin beyond 1.8e308 / k(a/b) becomes infinite when weighted, its own limit).
     Finite components whose sum overflows give ``s = 1`` with their own ratios.
     """
-    return weighted_coordinates(ux, uy, uphi * spin_weight(a_over_b, q), c)
+    c, q, qm, p = cmap
+    return weighted_coordinates(ux, uy, uphi * spin_weight(a_over_b, q),
+                                weight_ratio(a_over_b, q, qm), c, p)
 
 
 @numba.njit(cache=True)
-def weighted_coordinates(ux: float, uy: float, w: float, c: float):
+def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: float):
     """:func:`creep_coordinates` of reduced creepages whose spin is already weighted,
-    ``w = uphi k(a/b)`` (the weight is positive, so it commutes with the folding)."""
+    ``w = uphi k(a/b)`` (the weight is positive, so it commutes with the folding), with the
+    magnitude's weight ratio ``r`` (:func:`weight_ratio`), scale ``c`` and power ``p``."""
     if math.isinf(ux) or math.isinf(uy) or math.isinf(w):
         ux = math.copysign(1.0, ux) if math.isinf(ux) else 0.0
         uy = math.copysign(1.0, uy) if math.isinf(uy) else 0.0
@@ -226,19 +275,26 @@ def weighted_coordinates(ux: float, uy: float, w: float, c: float):
         infinite = True
     t = uy / lin if lin > 0.0 else 0.0
     sigma = w / m if m > 0.0 else 0.0
-    s = 1.0 if infinite else m / (m + c)
+    s = 1.0 if infinite else magnitude_axis(lin + abs(w) * r, c, p)
     return s, t, sigma, sign_x, sign_y
 
 
 @numba.njit(cache=True)
-def creep_from_coordinates(s: float, t: float, sigma: float, a_over_b: float, c: float,
-                           q: float):
-    """Reduced creepages ``(ux, uy, uphi)`` (ux, uy >= 0) at creep-table coordinates (scale
-    ``c``, spin exponent ``q``).
+def creep_from_coordinates(s: float, t: float, sigma: float, a_over_b: float, cmap):
+    """Reduced creepages ``(ux, uy, uphi)`` (ux, uy >= 0) at creep-table coordinates (creep map
+    ``cmap = (c, q, qm, p)``).
 
     Inverse of :func:`creep_coordinates` on the stored domain; ``s = 1`` gives the finite
-    ``m = SLIDING_MAGNITUDE`` (full sliding, the ratios exact).
+    ``M = SLIDING_MAGNITUDE`` (full sliding, the ratios exact).
     """
-    m = SLIDING_MAGNITUDE if s >= 1.0 else c * s / (1.0 - s)
-    lin = m * (1.0 - abs(sigma))
+    c, q, qm, p = cmap
+    if s >= 1.0:
+        M = SLIDING_MAGNITUDE
+    elif p == 1.0:
+        M = c * s / (1.0 - s)
+    else:
+        M = c * math.expm1(-p * math.log1p(-s))
+    a = abs(sigma)
+    m = M / ((1.0 - a) + a * weight_ratio(a_over_b, q, qm))
+    lin = m * (1.0 - a)
     return lin * (1.0 - t), lin * t, m * sigma / spin_weight(a_over_b, q)

@@ -275,6 +275,14 @@ class Table:
         #: the exponent q of the creep table's spin weight, (a/b)^q above a/b = 1 (sqrt(a/b)
         #: below; `lookup.similarity.spin_weight`; root attribute ``creep_spin_exponent``)
         self.creep_spin_exponent = float(self.attrs[fmt.CREEP_SPIN_ATTR])
+        #: the creep map's magnitude exponent qm and s power p (`lookup.similarity`), and the
+        #: s node at which the creep block splits its s axis (0: none)
+        self.creep_magnitude_exponent = float(self.attrs[fmt.CREEP_QM_ATTR])
+        self.creep_s_power = float(self.attrs[fmt.CREEP_SPOW_ATTR])
+        self.creep_s_split = int(self.attrs[fmt.CREEP_SPLIT_ATTR])
+        #: (c, q, qm, p): the creep map of `lookup.similarity.creep_coordinates`
+        self.creep_map = (self.creep_scale, self.creep_spin_exponent,
+                          self.creep_magnitude_exponent, self.creep_s_power)
         #: the theory that filled creep/F: "fastsim" or "exact" (Kalker's exact theory, at the
         #: table's material nu; root attribute ``creep_model``, absent in older FASTSIM tables)
         self.creep_model: str = str(self.attrs.get("creep_model",
@@ -288,7 +296,8 @@ class Table:
             self._pk = layout.pack(self.ty_eff, self.roll, self.yaw, values, valid,
                                    self.log_ab, self.s, self.t, self.sigma, F, self.creep_scale,
                                    self.G, self.kalker_log_ab, self.kalker_c, self.shear,
-                                   self.creep_spin_exponent)
+                                   self.creep_spin_exponent, self.creep_magnitude_exponent,
+                                   self.creep_s_power, self.creep_s_split)
         except ValueError as e:
             raise TableError(f"{where}: {e}") from None
         parts = layout.unpack(self._pk)
@@ -353,7 +362,10 @@ class Table:
             rng("roll", self.roll, "mrad", 1e3),
             rng("yaw", self.yaw, "mrad", 1e3),
             f"creep grid (creep_scale c = {self.creep_scale:g}, spin weight (a/b)^"
-            f"{self.creep_spin_exponent:g} above a/b = 1):",
+            f"{self.creep_spin_exponent:g} above a/b = 1, magnitude's (a/b)^"
+            f"{self.creep_magnitude_exponent:g}, s power {self.creep_s_power:.6g}, "
+            + (f"s split at node {self.creep_s_split}" if self.creep_s_split else "no s split")
+            + "):",
             rng("a/b", np.exp(self.log_ab), "-"),
             rng("s", self.s, "-"),
             rng("t", self.t, "-"),

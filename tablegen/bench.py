@@ -177,8 +177,7 @@ def _rgi_points(table: Table, ab, ux, uy, uphi) -> np.ndarray:
     """The queries in the table's creep coordinates (runtime's own map, for RGI)."""
     from lookup.similarity import creep_coordinates
 
-    c, q = table.creep_scale, table.creep_spin_exponent
-    coords = np.array([creep_coordinates(float(a), float(b), float(g), float(r), c, q)[:3]
+    coords = np.array([creep_coordinates(float(a), float(b), float(g), float(r), table.creep_map)[:3]
                        for a, b, g, r in zip(ux, uy, uphi, ab, strict=True)])
     return np.column_stack([np.log(ab), coords])
 
@@ -304,8 +303,7 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
     block = [np.linspace(ax[0], ax[-1], 4) for ax in (table.s, table.t, table.sigma)]
     npts = 4**3
     sec["build_creep_point"] = clock.best(
-        "build_creep_point", lambda: creep_task(0.0, *block, table.creep_scale,
-                                                table.creep_spin_exponent, model.creep),
+        "build_creep_point", lambda: creep_task(0.0, *block, table.creep_map, model.creep),
         2, npts)
 
     ratios = {name: sec[a] / sec[b] for name, (a, b, _) in RATIOS.items()}

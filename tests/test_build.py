@@ -14,14 +14,23 @@ from click.testing import CliRunner
 
 import lookup
 from lookup import format as fmt
-from lookup.similarity import creep_from_coordinates
+from lookup.similarity import creep_from_coordinates, magnitude_axis
 from tablegen.cli import main
 from tablegen.contact.placement import Placement
 from tablegen.mechanics.direct import Material, pose_contacts
 from tablegen.mechanics.fastsim import fastsim_normalised
 from tablegen.profiles import load
 from tablegen.table.build import BuildConfig, BuildError, build
-from tablegen.table.grid import DEFAULT_POSE, MM, MRAD, QUICK_POSE, Axis, CreepGrid, PoseGrid
+from tablegen.table.grid import (
+    DEFAULT_POSE,
+    FASTSIM_SPIN_KINK,
+    MM,
+    MRAD,
+    QUICK_POSE,
+    Axis,
+    CreepGrid,
+    PoseGrid,
+)
 
 TINY_POSE = PoseGrid(ty=Axis("ty", -8 * MM, 8 * MM, 2 * MM),
                      roll=Axis("roll", -2 * MRAD, 2 * MRAD, 2 * MRAD),
@@ -120,15 +129,22 @@ def test_node_values_equal_direct_path(tiny_table):
                 np.testing.assert_allclose(stored, d, rtol=1e-12, atol=1e-15, err_msg=name)
     # The creep table node equals the direct normalised FASTSIM at the unmapped creepages.
     F, lab = arr["creep/F"], arr["creep/log_ab"]
-    c = fmt.read_root_attrs(tiny_table)["creep_scale"]
-    q = fmt.read_root_attrs(tiny_table)["creep_spin_exponent"]
-    assert q == 0.75  # a FASTSIM table's spin weight: (a/b)^0.75 above a/b = 1
+    attrs = fmt.read_root_attrs(tiny_table)
+    cmap = tuple(attrs[k] for k in ("creep_scale", "creep_spin_exponent",
+                                    "creep_magnitude_exponent", "creep_s_power"))
+    # a FASTSIM table's map: spin weight (a/b)^0.75 above a/b = 1, the magnitude's (a/b)^1,
+    # s power 4/3, FASTSIM's spin kink at the split node (of 5 s nodes, the nearest to 0.4)
+    assert cmap[1:] == (0.75, 1.0, 4.0 / 3.0)
+    j = attrs["creep_s_split"]
+    assert j == 2
+    assert magnitude_axis(FASTSIM_SPIN_KINK, cmap[0], cmap[3]) == pytest.approx(
+        arr["creep/s"][j], rel=1e-12)
     # (ln a/b, s, t, sigma) indices; s = 1: sliding; a/b < 1, = 1 and > 1 (the two weights)
     for node in [(1, 2, 1, 1), (2, 4, 2, 0), (0, 1, 1, 1), (2, 2, 1, 3)]:
         s, t, sigma = (arr[f"creep/{n}"][i] for n, i in zip(("s", "t", "sigma"), node[1:],
                                                                strict=True))
         ab = float(np.exp(lab[node[0]]))
-        u = creep_from_coordinates(s, t, sigma, ab, c, q)
+        u = creep_from_coordinates(s, t, sigma, ab, cmap)
         ref = fastsim_normalised(*u, ab, nx=16, ny=16)
         assert np.array_equal(F[node], np.array(ref))
 
@@ -137,13 +153,12 @@ def test_creep_symmetry_reconstruction(tiny_table):
     """Creepages outside the stored quarter come from the odd and mirror symmetries."""
     t = lookup.open_table(tiny_table)
     lab = t.log_ab
-    c, q = t.creep_scale, t.creep_spin_exponent
     for ab, node, signs in [(float(np.exp(lab[1])), (0.5, 0.5, -0.5), (-1, 1, -1)),
                             (float(np.exp(lab[1])), (0.25, 1.0, 0.5), (1, -1, 1)),
                             (float(np.exp(lab[1])), (0.75, 0.0, 0.0), (-1, -1, 1)),
                             (float(np.exp(lab[0])), (0.5, 0.5, -0.5), (1, -1, -1)),
                             (float(np.exp(lab[2])), (0.5, 0.5, -0.5), (1, -1, -1))]:
-        u = [sg * v for sg, v in zip(signs, creep_from_coordinates(*node, ab, c, q),
+        u = [sg * v for sg, v in zip(signs, creep_from_coordinates(*node, ab, t.creep_map),
                                      strict=True)]
         got = t.creep(ab, *u)
         ref = fastsim_normalised(*u, ab, nx=16, ny=16)

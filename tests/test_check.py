@@ -46,7 +46,8 @@ def _with_creep_offset(table, offset: float):
     t._pk = layout.pack(table.ty_eff, table.roll, table.yaw, table.pose_values, table.pose_codes,
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
                          table.G, table.kalker_log_ab, table.kalker_c, table.shear,
-                         table.creep_spin_exponent)
+                         table.creep_spin_exponent, table.creep_magnitude_exponent,
+                         table.creep_s_power, table.creep_s_split)
     parts = layout.unpack(t._pk)
     t.F, t.creep_resolution = parts["F"], 0.5 * parts["F_scale"]
     return t
@@ -113,7 +114,7 @@ def test_creep_sweeps_follow_the_pure_creepage_curves(table):
     assert good["force"]["max"] == pytest.approx(worst.max())
     force, _ = _rounding(table)
     assert np.ptp(worst[:, :2], axis=0).max() <= 2 * force
-    assert worst[:, 2].max() > 10 * worst[:, 0].max()  # the spin curve bends where xi's is flat
+    assert worst[:, 2].max() > 5 * worst[:, 0].max()  # the spin curve bends where xi's is flat
     bad, bs = check_sweeps(_with_creep_offset(table, 0.01), model, points=12)
     xi = np.array(gs["sweep"]) == "xi"
     e_good, e_bad = np.array(gs["error"])[xi], np.array(bs["error"])[xi]

@@ -1,6 +1,6 @@
 """The creep interpolant of the runtime (`lookup.interp.creep_interp`): Catmull-Rom along s and
 sigma, linear along ln(a/b) and t, on the int16 block of `lookup.layout` — its exactness at
-the nodes, the functions it reproduces, continuity across sigma = 0."""
+the nodes, the functions it reproduces, continuity across sigma = 0 and across the s split."""
 
 import numba
 import numpy as np
@@ -13,16 +13,18 @@ from tests.test_lookup_table import creep_atol
 
 C = 0.8
 Q = 0.75  # the spin exponent: (a/b)^0.75 above a/b = 1 (LOG_AB spans both sides)
+CMAP = (C, Q, 1.0, 4.0 / 3.0)  # FASTSIM's map: the magnitude weighted by a/b, s power 4/3
 LOG_AB = np.log(np.array([0.25, 1.0, 4.0]))
 S = np.linspace(0.0, 1.0, 6)
 T = np.linspace(0.0, 1.0, 4)
 SIGMA = np.linspace(-1.0, 1.0, 7)
 
 
-def _table(F):
+def _table(F, split=0):
     p = _parts(np.random.default_rng(0))
     p.update(log_ab=LOG_AB, s=S, t=T, sigma=SIGMA, F=F)
-    return layout.pack(**p, creep_scale=C, G=8e10, spin_exponent=Q)
+    return layout.pack(**p, creep_scale=C, G=8e10, spin_exponent=Q, magnitude_exponent=1.0,
+                       s_power=4.0 / 3.0, s_split=split)
 
 
 def _sampled(f):
@@ -36,7 +38,7 @@ def _at(pk, lab, s, t, sigma):
     out = np.empty((lab.size, 3))
     for k in range(lab.size):
         ab = np.exp(lab[k])
-        ux, uy, uphi = creep_from_coordinates(s[k], t[k], sigma[k], ab, C, Q)
+        ux, uy, uphi = creep_from_coordinates(s[k], t[k], sigma[k], ab, CMAP)
         fx, fy, mz, _ = creep_point(pk, ab, ux, uy, uphi)
         out[k, 0], out[k, 1], out[k, 2] = fx, fy, mz
     return out
@@ -76,6 +78,31 @@ def test_creep_interpolant_reproduces_quadratics_in_s_and_each_sigma_half():
     q = _random_coordinates(np.random.default_rng(2), 3000)
     got = _at(pk, *q)
     assert np.abs(got - np.stack(_quadratic(*q), axis=-1)).max() <= creep_atol(F)
+
+
+def _kinked(lab, s, t, sigma):
+    """`_quadratic` plus a kink in s at the split node S[2] = 0.4 (quadratic on each side)."""
+    fx, fy, mz = _quadratic(lab, s, t, sigma)
+    k = np.abs(s - S[2])
+    return fx + 0.9 * k * (1.0 + 0.3 * t), fy - 0.5 * k * sigma, mz + 0.4 * k**2 * np.sign(s - S[2])
+
+
+def test_creep_interpolant_with_an_s_split_reproduces_a_kink_at_its_node():
+    """With the s axis split at node j (FASTSIM's spin kink, `lookup.layout.creep_extended`)
+    each part has its own ghosts: functions quadratic in s on each side of S[j], with a kink
+    there, come back exactly (to the int16 rounding), and the two parts meet continuously at
+    S[j]; without the split the same nodes give errors well above it."""
+    F = _sampled(_kinked)
+    q = _random_coordinates(np.random.default_rng(7), 3000)
+    want = np.stack(_kinked(*q), axis=-1)
+    split = _table(F, split=2)
+    assert np.abs(_at(split, *q) - want).max() <= creep_atol(F)
+    assert np.abs(_at(_table(F), *q) - want).max() > 10 * creep_atol(F)
+    lab, _, t, sigma = q
+    lo = _at(split, lab, np.full(lab.size, S[2] - 1e-12), t, sigma)
+    hi = _at(split, lab, np.full(lab.size, S[2] + 1e-12), t, sigma)
+    assert np.abs(lo - hi).max() < 1e-9
+    np.testing.assert_array_equal(layout.unpack(split)["F"], layout.unpack(_table(F))["F"])
 
 
 def test_creep_interpolant_is_cubic_not_higher():

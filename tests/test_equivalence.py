@@ -308,8 +308,8 @@ def _catmull_rom(axis, x, lo, hi):
 
 def _ref_creep(table, ab, ux, uy, uphi):
     """(fx, fy, mz) (n, 3), their scale, outside: fold, mirror, then linear in ln(a/b) and t,
-    Catmull-Rom in s and in the sigma half holding the query, on table.F, |(fx, fy)| bounded
-    by the nodes' largest."""
+    Catmull-Rom in the s part (split at node table.creep_s_split) and in the sigma half holding
+    the query, on table.F, |(fx, fy)| bounded by the nodes' largest."""
     lab = np.log(ab)
     outside = (lab < table.log_ab[0]) | (lab > table.log_ab[-1])
     lab = np.clip(lab, table.log_ab[0], table.log_ab[-1])
@@ -327,13 +327,20 @@ def _ref_creep(table, ab, ux, uy, uphi):
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.where(lin > 0, uy / lin, 0.0)
         sigma = np.where(m > 0, w / m, 0.0)
-        s = np.where(inf, 1.0, m / (m + table.creep_scale))
+        # the magnitude weighs the spin by (a/b)^qm above 1; s = 1 - (c/(M + c))^(1/p)
+        M = lin + np.abs(w) * np.exp(np.maximum(lab, 0.0) * (table.creep_magnitude_exponent
+                                                              - table.creep_spin_exponent))
+        c = table.creep_scale
+        s = np.where(inf, 1.0, 1.0 - (c / (M + c)) ** (1.0 / table.creep_s_power))
     F = table.F.astype(np.float64)
     n = ab.size
     linear = [_cell(a, x)[:2] for a, x in ((table.log_ab, lab), (table.t, t))]
     zero = (table.sigma.size - 1) // 2
     upper = sigma >= 0.0
-    si, sw = _catmull_rom(table.s, s, np.zeros(n, int), np.full(n, table.s.size - 1))
+    j = table.creep_s_split
+    top_part = (s >= table.s[j]) if j > 0 else np.zeros(n, bool)
+    si, sw = _catmull_rom(table.s, s, np.where(top_part, j, 0),
+                          np.where(top_part | (j == 0), table.s.size - 1, j))
     gi, gw = _catmull_rom(table.sigma, sigma, np.where(upper, zero, 0),
                           np.where(upper, table.sigma.size - 1, zero))
     acc = np.zeros((n, 3))

@@ -48,8 +48,7 @@ def exact_build(tmp_path_factory) -> tuple[Path, str]:
 def _node_creepages(path: Path) -> tuple[np.ndarray, ...]:
     """Every creep node of the table as (ux, uy, uphi, a/b), in creep/F's order."""
     t = lookup.open_table(path)
-    u = [(*creep_from_coordinates(s, tt, g, float(np.exp(lab)), t.creep_scale,
-                                  t.creep_spin_exponent),
+    u = [(*creep_from_coordinates(s, tt, g, float(np.exp(lab)), t.creep_map),
           float(np.exp(lab)))
          for lab in t.log_ab for s in t.s for tt in t.t for g in t.sigma]
     return tuple(np.array(v) for v in zip(*u, strict=True))

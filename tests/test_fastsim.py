@@ -11,9 +11,11 @@ from lookup.similarity import (
     creep_coordinates,
     creep_from_coordinates,
     flexibilities,
+    magnitude_axis,
     reduced_creepages,
     spin_weight,
 )
+from tablegen.table.grid import FASTSIM_SPIN_KINK, CreepGrid, fastsim_scale
 from tablegen.mechanics.fastsim import (
     FastsimInputError,
     fastsim,
@@ -247,35 +249,82 @@ def test_batch_equals_single_calls_and_broadcasts() -> None:
 
 
 def test_creep_coordinates_round_trip_and_folding() -> None:
-    """creep_from_coordinates inverts creep_coordinates on the stored domain; folded queries
-    land in the box with the signs of the odd symmetry and the mirror."""
+    """creep_from_coordinates inverts creep_coordinates on the stored domain, for the exact
+    tables' map, FASTSIM's (magnitude weighted by a/b, s power 4/3) and a generic power;
+    folded queries land in the box with the signs of the odd symmetry and the mirror."""
     rng = np.random.default_rng(5)
     for c in (0.3, 3.0):
-        for _ in range(200):
-            u = rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3, 3)
-            ab = 10.0 ** rng.uniform(-1.5, 1.5)
-            q = rng.choice((0.5, 0.75, 1.0))
-            s, t, sigma, sx, sy = creep_coordinates(*u, ab, c, q)
-            assert 0.0 <= s < 1.0 and 0.0 <= t <= 1.0 and -1.0 <= sigma <= 1.0
-            back = creep_from_coordinates(s, t, sigma, ab, c, q)
-            want = (u[0] * sx, u[1] * sy, u[2] * sy)  # folded: ux, uy >= 0
-            np.testing.assert_allclose(back, want, rtol=1e-12, atol=1e-14 * np.abs(u).sum() * 6)
-            assert sx == math.copysign(1.0, u[0]) and sy == sx * math.copysign(1.0, u[1] * sx)
-        assert creep_coordinates(c, 0.0, 0.0, 4.0, c, 0.75)[0] == 0.5  # m = c is mid-axis
+        for cm in ((c, 0.5, 0.5, 1.0), (c, 0.75, 1.0, 4.0 / 3.0), (c, 1.0, 0.6, 1.7)):
+            for _ in range(200):
+                u = rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3, 3)
+                ab = 10.0 ** rng.uniform(-1.5, 1.5)
+                s, t, sigma, sx, sy = creep_coordinates(*u, ab, cm)
+                assert 0.0 <= s < 1.0 and 0.0 <= t <= 1.0 and -1.0 <= sigma <= 1.0
+                back = creep_from_coordinates(s, t, sigma, ab, cm)
+                want = (u[0] * sx, u[1] * sy, u[2] * sy)  # folded: ux, uy >= 0
+                np.testing.assert_allclose(back, want, rtol=1e-11,
+                                           atol=1e-14 * np.abs(u).sum() * 6)
+                assert sx == math.copysign(1.0, u[0]) and sy == sx * math.copysign(1.0,
+                                                                                u[1] * sx)
+        ex = (c, 0.5, 0.5, 1.0)
+        assert creep_coordinates(c, 0.0, 0.0, 4.0, ex)[0] == 0.5  # M = c is mid-axis (p = 1)
         # spin is weighted by sqrt(a/b) up to a/b = 1 and by (a/b)^q above: uphi = 1 at
         # a/b = 4 counts as 2 with q = 0.5 and as 4^0.75 = 2.83 with q = 0.75, at a/b = 1/4 as
         # 1/2 whatever q
-        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, c, 0.5)[2] == 0.5
-        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, c, 0.75)[2] == pytest.approx(
+        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, ex)[2] == 0.5
+        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, (c, 0.75, 1.0, 4 / 3))[2] == pytest.approx(
             4**0.75 / (2 + 4**0.75), rel=1e-15)
-        for q in (0.5, 0.75):
-            assert creep_coordinates(1.0, 1.0, 2.0, 0.25, c, q)[2] == pytest.approx(1 / 3,
-                                                                                   rel=1e-15)
+        for cm in (ex, (c, 0.75, 1.0, 4 / 3)):
+            assert creep_coordinates(1.0, 1.0, 2.0, 0.25, cm)[2] == pytest.approx(1 / 3,
+                                                                                 rel=1e-15)
+        # the magnitude of the s axis weighs the spin by (a/b)^qm: at a/b = 16, qm = 1,
+        # ux = 1 and uphi = 1/16 make M = 2 (p = 1: s = 2/(2 + c))
+        assert creep_coordinates(1.0, 0.0, 1 / 16, 16.0, (c, 0.75, 1.0, 1.0))[0] == \
+            pytest.approx(2 / (2 + c), rel=1e-15)
         # Infinite creepages are full sliding with equal rates of divergence.
-        assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, c, 0.75) == (1.0, 0.5, 0.0, 1.0,
-                                                                             -1.0)
-        assert creep_from_coordinates(1.0, 0.25, 0.5, 4.0, c, 0.5) == pytest.approx(
+        assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, (c, 0.75, 1.0, 4 / 3)) == \
+            (1.0, 0.5, 0.0, 1.0, -1.0)
+        assert creep_from_coordinates(1.0, 0.25, 0.5, 4.0, ex) == pytest.approx(
             (0.375 * SLIDING_MAGNITUDE, 0.125 * SLIDING_MAGNITUDE, 0.25 * SLIDING_MAGNITUDE))
+
+
+def test_magnitude_axis_powers() -> None:
+    """s = 1 - (c/(M + c))^(1/p): the p = 4/3 branch (two square roots and a factorised
+    difference) equals the closed form and keeps s's relative precision at small M, where
+    s -> M/(p c); p = 1 is M/(M + c); s -> 1 as M -> infinity."""
+    for c in (0.5, 2.73):
+        for p in (1.0, 4.0 / 3.0, 1.7):
+            for M in (1e-300, 1e-12, 1e-3, 0.7, 2.664, 40.0, 1e9):
+                s = magnitude_axis(M, c, p)
+                assert s == pytest.approx(-math.expm1(math.log(c / (M + c)) / p), rel=1e-13)
+                if M <= 1e-12:
+                    assert s == pytest.approx(M / (p * c), rel=1e-11)
+        assert magnitude_axis(0.0, c, 4.0 / 3.0) == 0.0
+        assert magnitude_axis(1e300, c, 4.0 / 3.0) == pytest.approx(1.0, abs=1e-15)
+
+
+def test_fastsim_spin_kink_is_where_the_default_grid_splits() -> None:
+    """Under pure spin FASTSIM's strips saturate at once (its lateral traction has the
+    parabolic bound's shape): the slope of Fy against M = (a/b) uphi jumps up across
+    `FASTSIM_SPIN_KINK` = 8/3, by more for more slender ellipses, and is smooth elsewhere —
+    the point the default creep grid puts at its split node."""
+    k, h = FASTSIM_SPIN_KINK, 0.01
+
+    def slopes(ab, M):
+        fy = fastsim_normalised_batch(np.zeros(4), np.zeros(4), (M + h * np.arange(-2, 2)) / ab,
+                                      np.full(4, ab), 512, 64, "midpoint", "parabolic")[1]
+        return (fy[1] - fy[0]) / h, (fy[3] - fy[2]) / h
+
+    jumps = []
+    for ab in (3.0, 10.0, 30.0):
+        below, above = slopes(ab, k)
+        jumps.append(above - below)
+        smooth = np.subtract(*slopes(ab, 2.0)[::-1])  # the same stencil away from it
+        assert jumps[-1] > 20 * abs(smooth)
+    assert 0.05 < jumps[0] < jumps[1] < jumps[2]
+    grid = CreepGrid()
+    assert grid.split_node == 16 and grid.scale == pytest.approx(fastsim_scale(0.4, 4 / 3))
+    assert magnitude_axis(k, grid.scale, grid.s_power) == pytest.approx(0.4, rel=1e-12)
 
 
 def test_spin_weight_is_continuous_at_a_over_b_one() -> None:

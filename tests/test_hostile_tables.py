@@ -87,6 +87,9 @@ EDITS = {  # what a careless or hostile edit of the metadata looks like
     "material.nu": lambda a: a["material"].update(nu=0.3),
     "creep_scale x0.66": lambda a: _scale(a, "creep_scale", 0.66),
     "creep_spin_exponent 0.5": lambda a: a.update(creep_spin_exponent=0.5),
+    "creep_magnitude_exponent 0.75": lambda a: a.update(creep_magnitude_exponent=0.75),
+    "creep_s_power 1": lambda a: a.update(creep_s_power=1.0),
+    "creep_s_split 0": lambda a: a.update(creep_s_split=0),
     "placement.gauge 1440": lambda a: a["placement"].update(gauge=1.44),
     "wheel name": lambda a: a.update(wheel="S1002-worn"),
     "rail name": lambda a: a.update(rail="60E2"),
@@ -174,6 +177,12 @@ MALFORMED = {
     "creep_spin_exponent NaN": lambda a: a.update(creep_spin_exponent=float("nan")),
     "creep_spin_exponent 3": lambda a: a.update(creep_spin_exponent=3.0),
     "creep_spin_exponent missing": lambda a: a.pop("creep_spin_exponent"),
+    "creep_magnitude_exponent 3": lambda a: a.update(creep_magnitude_exponent=3.0),
+    "creep_s_power 0.5": lambda a: a.update(creep_s_power=0.5),
+    "creep_s_power text": lambda a: a.update(creep_s_power="4/3"),
+    "creep_s_split 2.5": lambda a: a.update(creep_s_split=2.5),
+    "creep_s_split -1": lambda a: a.update(creep_s_split=-1),
+    "creep_s_split missing": lambda a: a.pop("creep_s_split"),
     "placement a number": lambda a: a.update(placement=1.435),
     "placement.gauge text": lambda a: a["placement"].update(gauge="1435 mm"),
     "grids a list": lambda a: a.update(grids=[]),
@@ -489,7 +498,7 @@ def test_huge_finite_creepages_are_the_full_sliding_limit_not_nan(pristine, u):
     result as the infinite creepages of the same signs and ratios."""
     from lookup.similarity import creep_coordinates
 
-    s, t, sigma, _, _ = creep_coordinates(*u, 1.0, 3.0, 0.75)
+    s, t, sigma, _, _ = creep_coordinates(*u, 1.0, (3.0, 0.75, 1.0, 4.0 / 3.0))
     assert np.isfinite([s, t, sigma]).all()
     table = open_table(pristine["zarr"])
     got = table.creep(1.0, *u)

@@ -16,6 +16,8 @@ from lookup.similarity import creep_from_coordinates, flexibilities, reduced_cre
 from tablegen.mechanics.fastsim import fastsim, fastsim_normalised, fastsim_normalised_batch
 from tests.test_lookup_table import (
     CREEP_SCALE,
+    MAGNITUDE_EXPONENT,
+    S_POWER,
     SPIN_EXPONENT,
     G,
     creep_atol,
@@ -32,8 +34,8 @@ CSIGMA = np.array([-1.0, -0.6, -0.2, 0.0, 0.2, 0.6, 1.0])
 
 def _unmap(s, t, sigma, ab):
     """Reduced creepages (ux, uy, uphi) at creep-table coordinates and a/b, broadcast."""
-    f = np.vectorize(lambda a, b, c, r: creep_from_coordinates(a, b, c, r, CREEP_SCALE,
-                                                               SPIN_EXPONENT))
+    cmap = (CREEP_SCALE, SPIN_EXPONENT, MAGNITUDE_EXPONENT, S_POWER)
+    f = np.vectorize(lambda a, b, c, r: creep_from_coordinates(a, b, c, r, cmap))
     return f(s, t, sigma, ab)
 
 

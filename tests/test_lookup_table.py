@@ -33,6 +33,9 @@ CT = np.linspace(0.0, 1.0, 4)
 CSIGMA = np.linspace(-1.0, 1.0, 5)
 CREEP_SCALE = 0.8
 SPIN_EXPONENT = 0.75
+MAGNITUDE_EXPONENT = 1.0  # FASTSIM's creep map (lookup.similarity)
+S_POWER = 4.0 / 3.0
+S_SPLIT = 2  # the s node at which the creep block splits its s axis
 KALKER_LOG_AB = np.linspace(LOG_AB[0], LOG_AB[-1], 9)
 G = 8.0e10
 
@@ -93,8 +96,9 @@ def creep_atol(F: np.ndarray) -> float:
 
 def creep_fn(log_ab, s, t, sigma):
     """A multilinear (fx, fy, mz) on the stored creep box (ln a/b, s, t, sigma), all product
-    terms present; roughly the linear law fx = -(4/pi) ux, fy = -(4/pi) uy near s = 0."""
-    k = 4.0 / math.pi * CREEP_SCALE
+    terms present; roughly the linear law fx = -(4/pi) ux, fy = -(4/pi) uy near s = 0 (where
+    s = M / (p c) to first order)."""
+    k = 4.0 / math.pi * CREEP_SCALE * S_POWER
     fx = -k * s * (1.0 - t) + 0.3 * s * t * sigma + 0.02 * log_ab * s * sigma
     fy = -k * s * t + 0.2 * s * sigma - 0.01 * log_ab * t * sigma
     mz = -0.5 * s * sigma + 0.1 * log_ab * s * t + 0.05 * log_ab * sigma
@@ -115,7 +119,9 @@ def fold(ux, uy, uphi, ab):
     sy = np.where(uy < 0, -1.0, 1.0)
     uy, uphi = uy * sy, uphi * sy * ab ** np.where(ab > 1, SPIN_EXPONENT, 0.5)
     m = ux + uy + np.abs(uphi)
-    return (m / (m + CREEP_SCALE), uy / (ux + uy), uphi / m, sx, sx * sy)
+    M = ux + uy + np.abs(uphi) * np.maximum(ab, 1.0) ** (MAGNITUDE_EXPONENT - SPIN_EXPONENT)
+    s = 1.0 - (CREEP_SCALE / (M + CREEP_SCALE)) ** (1.0 / S_POWER)
+    return (s, uy / (ux + uy), uphi / m, sx, sx * sy)
 
 
 def root_attrs():
@@ -132,6 +138,9 @@ def root_attrs():
         "sign_convention": "forces of the rail on the wheel (docs/CONVENTIONS.md)",
         "creep_scale": CREEP_SCALE,
         "creep_spin_exponent": SPIN_EXPONENT,
+        "creep_magnitude_exponent": MAGNITUDE_EXPONENT,
+        "creep_s_power": S_POWER,
+        "creep_s_split": S_SPLIT,
         "pose_shear": 0.0,
     }
 
@@ -141,11 +150,15 @@ def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, cr
     """Write the analytic table; returns the path.
 
     ``pose_override``: {field: f(slot, T, R, Y)} replacing analytic fields; ``creep``:
-    (log_ab, s, t, sigma, F) replacing the analytic creep table; ``kalker_log_ab``: the
+    (log_ab, s, t, sigma, F) replacing the analytic creep table (without an s split if it has
+    fewer than 6 s nodes); ``kalker_log_ab``: the
     kalker/ nodes (c_ij of `kalker_fn` there); ``shear``: the root attribute pose_shear (the
     fields are functions of the grid coordinates (ty_eff, roll, yaw))."""
     pose_override = pose_override or {}
-    w = TableWriter.create(path, fmt=fmt_name, attrs={**root_attrs(), "pose_shear": shear})
+    attrs = {**root_attrs(), "pose_shear": shear}
+    if creep is not None and creep[1].size < 6:  # too few s nodes for a split
+        attrs["creep_s_split"] = 0
+    w = TableWriter.create(path, fmt=fmt_name, attrs=attrs)
     T, R, Y = np.meshgrid(TY, ROLL, YAW, indexing="ij")
     dims = fmt.POSE_DIMS
     for name, ax in (("ty_eff", TY), ("roll", ROLL), ("yaw", YAW)):

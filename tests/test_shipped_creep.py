@@ -30,8 +30,7 @@ def test_shipped_table_is_the_current_exact_solver():
     rng = np.random.default_rng(1)
     idx = [tuple(rng.integers(0, n) for n in F.shape[:4]) for _ in range(24)]
     u = np.array([creep_from_coordinates(ax["s"][j], ax["t"][k], ax["sigma"][m],
-                                         float(np.exp(ax["log_ab"][i])), GRID.scale,
-                                         GRID.spin_exponent)
+                                         float(np.exp(ax["log_ab"][i])), GRID.creep_map)
                   for i, j, k, m in idx])
     ab = np.array([np.exp(ax["log_ab"][i]) for i, *_ in idx])
     got = np.stack(exact_normalised_batch(u[:, 0], u[:, 1], u[:, 2], ab, NU, threads=1), axis=-1)

@@ -150,15 +150,15 @@ def signed_log_uniform(rng: np.random.Generator, lo: float, hi: float, n: int) -
     return np.where(rng.random(n) < 0.5, -mag, mag)
 
 
-def creepages_at(s: np.ndarray, t: np.ndarray, sigma: np.ndarray, ab: np.ndarray, c: float,
-                 q: float, rng: np.random.Generator
+def creepages_at(s: np.ndarray, t: np.ndarray, sigma: np.ndarray, ab: np.ndarray,
+                 cmap: tuple[float, float, float, float], rng: np.random.Generator
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reduced creepages at creep-table coordinates (s, t, sigma) and ellipse ratios ``ab``
-    (the runtime's own inverse map, `lookup.similarity.creep_from_coordinates`, creep scale
-    ``c``, spin exponent ``q``), with random signs (all octants)."""
+    (the runtime's own inverse map, `lookup.similarity.creep_from_coordinates`, creep map
+    ``cmap``), with random signs (all octants)."""
     from lookup.similarity import creep_from_coordinates
 
-    u = np.array([creep_from_coordinates(float(a), float(b), float(g), float(r), c, q)
+    u = np.array([creep_from_coordinates(float(a), float(b), float(g), float(r), cmap)
                   for a, b, g, r in zip(s, t, sigma, ab, strict=True)]).reshape(-1, 3).T
     flip = rng.random(s.size) < 0.5
     flip_y = flip != (rng.random(s.size) < 0.5)
@@ -171,5 +171,5 @@ def node_creepages(table: Table, rng: np.random.Generator, ab: np.ndarray):
     creepages with random signs; also returns the node coordinates."""
     axes = (table.s, table.t, table.sigma)
     coords = [ax[rng.integers(0, ax.size, ab.size)] for ax in axes]
-    return (*creepages_at(*coords, ab, table.creep_scale, table.creep_spin_exponent, rng),
+    return (*creepages_at(*coords, ab, table.creep_map, rng),
             coords)

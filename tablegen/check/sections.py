@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from lookup import Table
-from lookup.similarity import spin_weight
+from lookup.similarity import creep_coordinates
 from tablegen.check.sampling import (
     CREEP_RANGE,
     LOAD_RANGE,
@@ -177,26 +177,25 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
     ``summary["vs_exact"]`` (:func:`vs_exact`; None for an exact table).
     """
     t0 = time.perf_counter()
-    c = table.creep_scale
     if at_nodes:
         lab = table.log_ab[rng.integers(0, table.log_ab.size, n)]
         ux, uy, uphi, _ = node_creepages(table, rng, np.exp(lab))
     else:
         lab = rng.uniform(table.log_ab[0], table.log_ab[-1], n)
         ux, uy, uphi = creepages_at(rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n),
-                                    rng.uniform(-1.0, 1.0, n), np.exp(lab), c,
-                                    table.creep_spin_exponent, rng)
+                                    rng.uniform(-1.0, 1.0, n), np.exp(lab), table.creep_map,
+                                    rng)
     ab = np.exp(lab)
     got = table.creep(ab, ux, uy, uphi, outside="clamp")
     with Progress(n, "check creep", "samples", progress) as bar:
         fx, fy, mz = _in_chunks(model.creep.normalised, (ux, uy, uphi, ab), bar)
     ef = np.hypot(got.fx - fx, got.fy - fy)
     em = np.abs(got.mz - mz)
-    q = table.creep_spin_exponent
-    w = uphi * np.array([spin_weight(float(r), q) for r in ab])  # the table's coordinates
-    m = np.abs(ux) + np.abs(uy) + np.abs(w)
-    s_map = np.where(np.isfinite(m), m / (m + c), 1.0)
-    sigma = np.where(m > 0, w / np.where(m > 0, m, 1.0), 0.0)
+    coords = np.array([creep_coordinates(float(a), float(b), float(g), float(r),
+                                         table.creep_map)
+                       for a, b, g, r in zip(ux, uy, uphi, ab, strict=True)]).reshape(-1, 5)
+    s_map = coords[:, 0]  # the table's coordinates, sigma unfolded: w/m with the query's sign
+    sigma = coords[:, 2] * coords[:, 4]
     order = np.argsort(-ef)[:NWORST]
     worst = [{"section": "creep", "error": float(ef[k]),
               "inputs": {"a_over_b": float(ab[k]), "ux": float(ux[k]), "uy": float(uy[k]),

@@ -63,7 +63,8 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
 
 def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
     """``N_ABxN_SxN_TxN_SIGMA`` (node counts, e.g. ``11x21x11x21``) → ``base`` with these
-    counts (its a/b range and creep scale kept)."""
+    counts (its a/b range and creep map kept; with an s split, the scale that puts FASTSIM's
+    spin kink at the split node of these counts, `tablegen.table.grid.fastsim_scale`)."""
     parts = text.lower().split("x")
     try:
         n_ab, n_s, n_t, n_sigma = (int(p) for p in parts)
@@ -71,7 +72,8 @@ def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
         raise GridError(f"--creep-grid: expected N_ABxN_SxN_TxN_SIGMA node counts, e.g. "
                         f"11x21x11x21, got {text!r}") from None
     try:
-        return dataclasses.replace(base, n_ab=n_ab, n_s=n_s, n_t=n_t, n_sigma=n_sigma)
+        return dataclasses.replace(base, n_ab=n_ab, n_s=n_s, n_t=n_t, n_sigma=n_sigma,
+                                   scale=0.0 if base.s_split > 0 else base.scale)
     except GridError as exc:
         raise GridError(f"--creep-grid {text!r}: {exc}") from None
 

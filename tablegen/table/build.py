@@ -151,14 +151,14 @@ class BuildSummary:
 # --------------------------------------------------------------------------- tasks (pure)
 
 
-def creep_task(log_ab: float, s: np.ndarray, t: np.ndarray, sigma: np.ndarray, scale: float,
-               spin_exponent: float, model: CreepModel) -> np.ndarray:
+def creep_task(log_ab: float, s: np.ndarray, t: np.ndarray, sigma: np.ndarray,
+               cmap: tuple[float, float, float, float], model: CreepModel) -> np.ndarray:
     """The normalised forces of ``model`` on the (s, t, sigma) block at one ellipse ratio
-    (creep scale ``scale``, spin exponent ``spin_exponent``: `lookup.similarity`):
+    (creep map ``cmap`` = (c, q, qm, p): `lookup.similarity`):
     (ns, nt, nsigma, 3). The exact solver runs on one thread (the tasks run in parallel)."""
     gs, gt, gg = np.meshgrid(s, t, sigma, indexing="ij")
     ab = float(np.exp(log_ab))
-    u = np.array([creep_from_coordinates(float(a), float(b), float(c), ab, scale, spin_exponent)
+    u = np.array([creep_from_coordinates(float(a), float(b), float(c), ab, cmap)
                   for a, b, c in zip(gs.ravel(), gt.ravel(), gg.ravel(), strict=True)])
     ab = np.full(u.shape[0], ab)
     fx, fy, mz = model.normalised(u[:, 0], u[:, 1], u[:, 2], ab, threads=1)
@@ -257,15 +257,14 @@ class _Runner:
 
 
 def warm_task(wheel: Profile, rail: Profile, placement: Placement, material: Material,
-              model: CreepModel | None, scale: float, spin_exponent: float) -> None:
+              model: CreepModel | None, cmap: tuple[float, float, float, float]) -> None:
     """Compile (or load from numba's cache) the kernels of the pose tasks and, with a
-    ``model``, of the creep tasks (creep scale ``scale``, spin exponent ``spin_exponent``):
+    ``model``, of the creep tasks (creep map ``cmap``):
     one pose at ty = 0 and one creep node at the middle of (s, t, sigma) at a/b = 1, results
     discarded."""
     pose_task(wheel, rail, placement, material, np.zeros(1), 0.0, 0.0, 1)
     if model is not None:
-        creep_task(0.0, np.array([0.5]), np.array([0.5]), np.array([0.5]), scale, spin_exponent,
-                   model)
+        creep_task(0.0, np.array([0.5]), np.array([0.5]), np.array([0.5]), cmap, model)
 
 
 def _save_atomic(path: Path, arrays: dict[str, np.ndarray]) -> None:
@@ -397,8 +396,8 @@ def _build_locked(config: BuildConfig, out: Path, work: Path, ident: str, fmt_na
     runner = _Runner(workers, scheduler)
     theory = config.creep_theory() if creep_left else None  # no creep kernel when none is left
     results = runner.run(todo, (warm_task, (config.wheel, config.rail, config.placement,
-                                            config.material, theory, config.creep.scale,
-                                            config.creep.spin_exponent)))
+                                            config.material, theory,
+                                            config.creep.creep_map)))
     done = len(tasks) - len(todo)
     n = runner.size() if todo else 0
     with ExitStack() as bars:
@@ -494,8 +493,8 @@ def _tasks(config: BuildConfig) -> list[tuple[str, Callable, tuple]]:
     tasks: list[tuple[str, Callable, tuple]] = []
     for i, lab in enumerate(ax["log_ab"]):
         tasks.append((f"creep_{i:04d}", creep_task,
-                      (float(lab), ax["s"], ax["t"], ax["sigma"], config.creep.scale,
-                       config.creep.spin_exponent, config.creep_theory())))
+                      (float(lab), ax["s"], ax["t"], ax["sigma"], config.creep.creep_map,
+                       config.creep_theory())))
     for j, r in enumerate(roll):
         for k, w in enumerate(yaw):
             tasks.append((f"pose_{j:04d}_{k:04d}", pose_task,
@@ -630,6 +629,9 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
                            attrs={**attrs, "grids": {**attrs["grids"], "nslots": nslots},
                                   fmt.CREEP_SCALE_ATTR: config.creep.scale,
                                   fmt.CREEP_SPIN_ATTR: config.creep.spin_exponent,
+                                  fmt.CREEP_QM_ATTR: config.creep.magnitude_exponent,
+                                  fmt.CREEP_SPOW_ATTR: config.creep.s_power,
+                                  fmt.CREEP_SPLIT_ATTR: config.creep.split_node,
                                   fmt.POSE_SHEAR_ATTR: shear})
     chunks = (min(nty, 64), min(nr, 4), min(nw, 4), nslots)
     for name, values in {**axes, "slot": np.arange(nslots)}.items():

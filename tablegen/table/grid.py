@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lookup.format import SPIN_EXPONENT_RANGE
+from lookup.format import S_POWER_MAX, SPIN_EXPONENT_RANGE
 from tablegen.errors import TablegenError
 from tablegen.units import MM, MRAD
 
@@ -152,12 +152,35 @@ class PoseGrid:
         return int(np.prod(self.shape))
 
 
+FASTSIM_SPIN_KINK = 8.0 / 3.0
+"""The magnitude M = (a/b) uphi (qm = 1) at which FASTSIM's strips saturate at once under pure
+spin: its lateral traction (a/b) uphi (X^2 - X0^2)/2 has the shape of the parabolic bound
+(4/3)(X0^2 - X^2) (the parabolic pressure of the same load over the Hertz peak), so the whole
+strip slides from (a/b) uphi = 8/3 on, and for a slender ellipse every strip at once: the slope
+of Fy jumps there, by 0.19 at a/b = 10 and 0.35 at 30 (the direct FASTSIM 512 x 64 has the kink at
+2.666 at a/b 3, 10 and 30). With lateral creep the kink moves to smaller M and fades (a slope
+change of 0.01 at a tenth of M lateral)."""
+
+
+def fastsim_scale(s_split: float, s_power: float) -> float:
+    """The scale c that puts `FASTSIM_SPIN_KINK` at s = ``s_split`` on the axis of power
+    ``s_power`` (`lookup.similarity.magnitude_axis`); 3 (the scale before the split) for 0."""
+    if s_split <= 0:
+        return 3.0
+    return FASTSIM_SPIN_KINK / float(np.expm1(-s_power * np.log1p(-s_split)))
+
+
 @dataclass(frozen=True)
 class CreepGrid:
-    """Creep axes: ln(a/b) nodes and the node counts of the creep coordinates s, t, sigma.
+    """Creep axes: ln(a/b) nodes and the node counts of the creep coordinates s, t, sigma, and
+    the creep map (:mod:`lookup.similarity`).
 
-    ``scale`` is c of the magnitude axis s = m/(m + c), ``spin_exponent`` q of the spin
-    weight (a/b)^q above a/b = 1 (:mod:`lookup.similarity`).
+    ``scale`` is c of the magnitude axis s = 1 - (c/(M + c))^(1/p), ``s_power`` its p,
+    ``spin_exponent`` q of the spin weight (a/b)^q above a/b = 1, ``magnitude_exponent`` qm of
+    the magnitude's (None: q); ``s_split`` the s value at which the creep block splits its s
+    axis (0: none; none either below 5 s nodes), held at the nearest node. The defaults are FASTSIM's: qm = 1 puts FASTSIM's
+    pure-spin kink at M = `FASTSIM_SPIN_KINK` for every a/b >= 1, and ``scale`` 0 stands for
+    the c that puts it at the split node (`fastsim_scale`; 2.732 at s = 0.4).
     """
 
     ab_min: float = 1.0 / 30.0
@@ -166,8 +189,11 @@ class CreepGrid:
     n_s: int = 41
     n_t: int = 21
     n_sigma: int = 41
-    scale: float = 3.0
+    scale: float = 0.0
     spin_exponent: float = 0.75
+    magnitude_exponent: float | None = 1.0
+    s_power: float = 4.0 / 3.0
+    s_split: float = 0.4
 
     def __post_init__(self) -> None:
         if not (0 < self.ab_min < self.ab_max):
@@ -177,12 +203,40 @@ class CreepGrid:
             raise GridError("creep grid: every axis needs at least 2 nodes")
         if self.n_sigma % 2 == 0:
             raise GridError("creep grid: n_sigma must be odd so that spin 0 is a node")
-        if self.scale <= 0:
+        if not 0.0 <= self.s_split < 1.0:
+            raise GridError(f"creep grid: s_split must be in [0, 1), got {self.s_split}")
+        if self.s_split > 0 and self.n_s < 5:  # no room for two parts of 3 nodes: no split
+            object.__setattr__(self, "s_split", 0.0)
+        if self.scale == 0.0:  # the default: FASTSIM's kink at the split node
+            object.__setattr__(self, "scale", fastsim_scale(
+                self.split_node / (self.n_s - 1) if self.n_s > 1 else 0.0, self.s_power))
+        if not self.scale > 0:
             raise GridError(f"creep grid: scale must be > 0, got {self.scale}")
+        if self.magnitude_exponent is None:
+            object.__setattr__(self, "magnitude_exponent", self.spin_exponent)
         lo, hi = SPIN_EXPONENT_RANGE
-        if not lo <= self.spin_exponent <= hi:
-            raise GridError(f"creep grid: spin_exponent must be in [{lo:g}, {hi:g}], got "
-                            f"{self.spin_exponent}")
+        for name in ("spin_exponent", "magnitude_exponent"):
+            if not lo <= getattr(self, name) <= hi:
+                raise GridError(f"creep grid: {name} must be in [{lo:g}, {hi:g}], got "
+                                f"{getattr(self, name)}")
+        if not 1.0 <= self.s_power <= S_POWER_MAX:
+            raise GridError(f"creep grid: s_power must be in [1, {S_POWER_MAX:g}], got "
+                            f"{self.s_power}")
+        j = self.split_node
+        if self.s_split > 0 and not 2 <= j <= self.n_s - 3:
+            raise GridError(f"creep grid: the s split {self.s_split:g} falls at node {j} of "
+                            f"{self.n_s}: each part needs 3 nodes")
+
+    @property
+    def split_node(self) -> int:
+        """The s node at which the creep block splits its s axis (0: none)."""
+        return int(round(self.s_split * (self.n_s - 1))) if self.s_split > 0 else 0
+
+    @property
+    def creep_map(self) -> tuple[float, float, float, float]:
+        """(c, q, qm, p): the creep map of `lookup.similarity.creep_coordinates`."""
+        return (float(self.scale), float(self.spin_exponent), float(self.magnitude_exponent),
+                float(self.s_power))
 
     def axes(self) -> dict[str, np.ndarray]:
         """The four axes: ``log_ab``, ``s``, ``t`` (0..1) and ``sigma`` (−1..1)."""
@@ -217,7 +271,10 @@ QUICK_POSE = PoseGrid(
 )
 DEFAULT_CREEP = CreepGrid()
 QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9)
-EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21, spin_exponent=0.5)
+EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21, scale=3.0, spin_exponent=0.5,
+                        magnitude_exponent=0.5, s_power=1.0, s_split=0.0)
+"""The exact theory's grid and map: that of the shipped exact creep table (no kink to split
+at, `lookup.similarity`)."""
 """Default creep grid of an exact-theory table: the grid of the shipped exact creep table
 (`tablegen.table.shipped_creep`), half the FASTSIM default's nodes along s, t and sigma (an
 exact creep point costs about 36 ms and core, 5000 times a FASTSIM one), and its spin weight

@@ -54,9 +54,15 @@ def shipped_key(grid: CreepGrid, nu: float, nx: int, ny: int) -> str:
 
 def _stored_key(text: str) -> str:
     """A shipped file's key in today's form: files written before the spin exponent existed
-    (`CreepGrid.spin_exponent`) hold sqrt(a/b) weights, spin_exponent 0.5."""
+    (`CreepGrid.spin_exponent`) hold sqrt(a/b) weights, spin_exponent 0.5; before the creep
+    map's magnitude exponent, s power and split, the magnitude weighted as the spin share
+    (magnitude_exponent = spin_exponent), s = M/(M + c) (s_power 1) and no split."""
     key = json.loads(text)
-    key["grid"].setdefault("spin_exponent", 0.5)
+    grid = key["grid"]
+    grid.setdefault("spin_exponent", 0.5)
+    grid.setdefault("magnitude_exponent", grid["spin_exponent"])
+    grid.setdefault("s_power", 1.0)
+    grid.setdefault("s_split", 0.0)
     return json.dumps(key, sort_keys=True)
 
 
