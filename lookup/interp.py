@@ -19,9 +19,10 @@
   symmetry u -> -u (F -> -F) and the mirror (ux, uy, uphi) -> (ux, -uy, -uphi)
   (fx, fy, mz) -> (fx, -fy, -mz) (`lookup.similarity.creep_coordinates`). Exact at the nodes
   (to the int16 rounding of the block, `lookup.layout.creep_quantised`); reproduces functions
-  quadratic in s, quadratic in sigma on each side of sigma = 0 (the stencil never crosses it:
-  the forces have a kink there) and bilinear in (ln(a/b), t); continuous everywhere (C1 along
-  s and sigma inside each half). Measured on FASTSIM's forces: |dF|/(mu N) p99 0.82 -> 0.42 %
+  quadratic in s (on each side of the s split, where a table has one: FASTSIM's spin kink),
+  quadratic in sigma on each side of sigma = 0 (the stencil never crosses it: the forces have
+  a kink there) and bilinear in (ln(a/b), t); continuous everywhere (C1 along s and sigma
+  inside each part). Measured on FASTSIM's forces: |dF|/(mu N) p99 0.82 -> 0.42 %
   against quadrilinear on the same nodes (docs/FORMAT.md). `creep_record` and `creep_forces`:
   the same for a Hertzian contact (Kalker's c_ij at its a/b, reduced creepages, mu N scaling).
 * Kalker's coefficients (`kalker_coefficients`): linear in ln(a/b) on the kalker/ nodes.
@@ -39,7 +40,6 @@ import numba
 
 from lookup._intrinsics import blend_creep, blend_rows, int16_words, load, lowest_bit
 from lookup.layout import (
-    s_ghosts,
     CELL_WORDS,
     CREEP_NOUT,
     CREEP_SIGMA_GHOSTS,
@@ -73,12 +73,12 @@ from lookup.layout import (
     H_NT,
     H_NTY,
     H_NYAW,
+    H_QM,
     H_ROLL,
     H_S,
     H_SCALE,
     H_SHEAR,
     H_SIGMA,
-    H_QM,
     H_SPIN,
     H_SPOW,
     H_SSPLIT,
@@ -96,12 +96,12 @@ from lookup.layout import (
     P_YC,
     RECORD_A,
     RECORD_B,
+    s_ghosts,
 )
 from lookup.similarity import (
     creep_coordinates,
     hertz_weighted_creepages,
-    spin_extra,
-    weight_ratio,
+    map_factors,
     weighted_coordinates,
 )
 
@@ -255,10 +255,9 @@ def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
     lab, ab, outside = _creep_ratio(pk, hd, lab, a_over_b)
     if outside:
         w *= math.sqrt(ab / a_over_b)
-    q = hd[_HD_SPIN]
-    w *= spin_extra(ab, q)
-    s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w, weight_ratio(ab, q, hd[_HD_QM]),
-                                                       hd[_HD_SCALE], hd[_HD_POW])
+    e, r = map_factors(ab, hd[_HD_SPIN], hd[_HD_QM])
+    s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w * e, r, hd[_HD_SCALE],
+                                                       hd[_HD_POW])
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 

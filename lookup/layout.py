@@ -29,7 +29,7 @@ each part on a 64-byte line):
                                     query reads the slot's fold margin: its validity, and the
                                     fold weights of `lookup.interp`)
     creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`)
-    creep F     [ab, t, s + 2, sigma + 5, 3]   (fx, fy, mz) on the folded domain, int16 fixed
+    creep F     [ab, t, s + g, sigma + 5, 3]   (fx, fy, mz) on the folded domain, int16 fixed
                                     point (value = q * scale of its output, header words
                                     `H_FQ`..+2: 1.5e-5 of the output's largest |value|), four per
                                     word. Catmull-Rom along s and sigma reads 4 consecutive nodes
@@ -37,7 +37,10 @@ each part on a 64-byte line):
                                     (the quadratic through the 3 nodes next to it, the line
                                     through 2 on a 2-node axis) and sigma is stored as its two
                                     halves [-1, 0] and [0, 1], each with its ghosts (sigma = 0 is a
-                                    kink of the forces, which no stencil crosses): a query reads
+                                    kink of the forces, which no stencil crosses); with an s
+                                    split at node j (header `H_SSPLIT`: FASTSIM's spin kink) s
+                                    too is two parts, [0, j] and [j, ns - 1], each with its
+                                    ghosts (g = 5; else g = 2, `s_ghosts`): a query reads
                                     2 x 2 x 4 rows of 4 sigma nodes x 3 outputs (12 int16, 24
                                     bytes) (`creep_extended`). Then 16 zero int16.
     kalker      [n, KALKER_RECORD]  c11, c22, c23 and a zero word on the uniform ln(a/b) nodes

@@ -87,7 +87,7 @@ import numba
 __all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages",
            "hertz_weighted_creepages", "creep_coordinates", "weighted_coordinates",
            "creep_from_coordinates", "spin_weight", "spin_extra", "weight_ratio",
-           "magnitude_axis", "SLIDING_MAGNITUDE"]
+           "map_factors", "magnitude_axis", "SLIDING_MAGNITUDE"]
 
 
 @numba.njit(cache=True)
@@ -169,20 +169,30 @@ def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
 
 
 @numba.njit(cache=True)
+def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float]:
+    """(:func:`spin_extra`, :func:`weight_ratio`) at once: for the FASTSIM default (q = 0.75,
+    qm = 1) both are max(a/b, 1)^0.25, two square roots for the pair."""
+    e = spin_extra(a_over_b, q)
+    if q == 0.75 and qm == 1.0:
+        return e, e
+    return e, weight_ratio(a_over_b, q, qm)
+
+
+@numba.njit(cache=True)
 def magnitude_axis(M: float, c: float, p: float) -> float:
     """s = 1 - (c / (M + c))^(1/p) of a magnitude M >= 0 (scale ``c``, power ``p``): M / (M +
-    c) for p = 1; for p = 4/3 two square roots and the factorisation 1 - z^3 = (1 - z^4) (1 +
-    z + z^2) / (1 + z + z^2 + z^3), z = (c / (M + c))^(1/4), which keeps s's relative
-    precision at small M; else an exp and a log."""
-    s1 = M / (M + c)
+    c) for p = 1; for p = 4/3 1 - z^3, z = (c / (M + c))^(1/4) by two square roots (s to
+    2e-16 absolute, so relative to 2e-16 / s at small M: the forces, about s times the slope
+    of the first cell, to 3e-16 of mu N; the division-free form is 16 ns per lookup faster
+    than one exact in relative terms); else an exp and a log (relative to rounding)."""
+    inv = 1.0 / (M + c)
     if p == 1.0:
-        return s1
-    x = c / (M + c)
+        return M * inv
+    x = c * inv
     if p == 4.0 / 3.0:
         z = math.sqrt(math.sqrt(x))
-        z2 = z * z
-        return s1 * (1.0 + z + z2) / (1.0 + z + z2 + z2 * z)
-    return -math.expm1(math.log(x) / p)
+        return 1.0 - z * z * z
+    return -math.expm1(math.log1p(-M * inv) / p)
 
 
 @numba.njit(cache=True)
@@ -243,8 +253,8 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, cmap):
     Finite components whose sum overflows give ``s = 1`` with their own ratios.
     """
     c, q, qm, p = cmap
-    return weighted_coordinates(ux, uy, uphi * spin_weight(a_over_b, q),
-                                weight_ratio(a_over_b, q, qm), c, p)
+    e, r = map_factors(a_over_b, q, qm)
+    return weighted_coordinates(ux, uy, uphi * (math.sqrt(a_over_b) * e), r, c, p)
 
 
 @numba.njit(cache=True)

@@ -177,7 +177,8 @@ def _rgi_points(table: Table, ab, ux, uy, uphi) -> np.ndarray:
     """The queries in the table's creep coordinates (runtime's own map, for RGI)."""
     from lookup.similarity import creep_coordinates
 
-    coords = np.array([creep_coordinates(float(a), float(b), float(g), float(r), table.creep_map)[:3]
+    cmap = table.creep_map
+    coords = np.array([creep_coordinates(float(a), float(b), float(g), float(r), cmap)[:3]
                        for a, b, g, r in zip(ux, uy, uphi, ab, strict=True)])
     return np.column_stack([np.log(ab), coords])
 

@@ -15,13 +15,13 @@ from lookup.similarity import (
     reduced_creepages,
     spin_weight,
 )
-from tablegen.table.grid import FASTSIM_SPIN_KINK, CreepGrid, fastsim_scale
 from tablegen.mechanics.fastsim import (
     FastsimInputError,
     fastsim,
     fastsim_normalised,
     fastsim_normalised_batch,
 )
+from tablegen.table.grid import FASTSIM_SPIN_KINK, CreepGrid, fastsim_scale
 
 TINY = 1e-9  # reduced creepage far inside the no-slip range
 
@@ -289,16 +289,25 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
 
 
 def test_magnitude_axis_powers() -> None:
-    """s = 1 - (c/(M + c))^(1/p): the p = 4/3 branch (two square roots and a factorised
-    difference) equals the closed form and keeps s's relative precision at small M, where
-    s -> M/(p c); p = 1 is M/(M + c); s -> 1 as M -> infinity."""
+    """s = 1 - (c/(M + c))^(1/p): the p = 4/3 branch (two square roots, 1 - z^3) equals the
+    closed form to 2e-16 absolute (to 1e-13 relative above M = 1e-3 c; at small M s -> M/(p c));
+    p = 1 is M/(M + c) and the generic branch the closed form, both relative to 1e-13; s is
+    monotone and s -> 1 as M -> infinity."""
     for c in (0.5, 2.73):
         for p in (1.0, 4.0 / 3.0, 1.7):
-            for M in (1e-300, 1e-12, 1e-3, 0.7, 2.664, 40.0, 1e9):
+            for M in (1e-300, 1e-12, 1e-6, 1e-3, 0.7, 8 / 3, 40.0, 1e9):
                 s = magnitude_axis(M, c, p)
-                assert s == pytest.approx(-math.expm1(math.log(c / (M + c)) / p), rel=1e-13)
-                if M <= 1e-12:
-                    assert s == pytest.approx(M / (p * c), rel=1e-11)
+                want = -math.expm1(math.log1p(-M / (M + c)) / p)
+                if p == 4.0 / 3.0:
+                    assert abs(s - want) <= 2.3e-16, (c, M)
+                else:
+                    assert s == pytest.approx(want, rel=1e-13), (c, p, M)
+                if M >= 1e-3 * c:
+                    assert s == pytest.approx(want, rel=1e-13)
+            if p != 4.0 / 3.0:
+                assert magnitude_axis(1e-12, c, p) == pytest.approx(1e-12 / (p * c), rel=1e-11)
+            M = np.geomspace(1e-6, 1e6, 2001)
+            assert np.all(np.diff([magnitude_axis(m, c, p) for m in M]) > 0)
         assert magnitude_axis(0.0, c, 4.0 / 3.0) == 0.0
         assert magnitude_axis(1e300, c, 4.0 / 3.0) == pytest.approx(1.0, abs=1e-15)
 

@@ -11,10 +11,10 @@ from tablegen.mechanics.hertz import hertz, hertz_constants
 from tests.test_lookup_table import (
     BASE,
     CREEP_SCALE,
-    S_POWER,
     CS,
     NSLOT,
     ROLL,
+    S_POWER,
     TY,
     TY_FLANGE,
     YAW,

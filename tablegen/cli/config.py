@@ -50,7 +50,7 @@ FILE_KEYS: dict[str, tuple[type, str, str]] = {
     "gauge-depth": (float, "mm", "depth of the gauge point below the rail top"),
     "creep-ab-min": (float, "", "smallest a/b of the creep table"),
     "creep-ab-max": (float, "", "largest a/b of the creep table"),
-    "creep-scale": (float, "", "c of the creep table's magnitude axis s = m/(m + c)"),
+    "creep-scale": (float, "", "c of the creep table's magnitude axis s = 1 - (c/(M + c))^(1/p)"),
     "creep-spin-exponent": (float, "", "q of the creep table's spin weight (a/b)^q above a/b = 1 "
                                        "(0.75; exact: 0.5)"),
     "fastsim-scheme": (str, "", "FASTSIM's scheme: midpoint or kalker"),

@@ -178,9 +178,10 @@ class CreepGrid:
     ``scale`` is c of the magnitude axis s = 1 - (c/(M + c))^(1/p), ``s_power`` its p,
     ``spin_exponent`` q of the spin weight (a/b)^q above a/b = 1, ``magnitude_exponent`` qm of
     the magnitude's (None: q); ``s_split`` the s value at which the creep block splits its s
-    axis (0: none; none either below 5 s nodes), held at the nearest node. The defaults are FASTSIM's: qm = 1 puts FASTSIM's
-    pure-spin kink at M = `FASTSIM_SPIN_KINK` for every a/b >= 1, and ``scale`` 0 stands for
-    the c that puts it at the split node (`fastsim_scale`; 2.732 at s = 0.4).
+    axis (0: none; none either below 5 s nodes), held at the nearest node. The defaults are
+    FASTSIM's: qm = 1 puts FASTSIM's pure-spin kink at M = `FASTSIM_SPIN_KINK` for every
+    a/b >= 1, and ``scale`` 0 stands for the c that puts it at the split node
+    (`fastsim_scale`; 2.732 at s = 0.4).
     """
 
     ab_min: float = 1.0 / 30.0
