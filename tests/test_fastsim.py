@@ -297,7 +297,8 @@ def test_magnitude_axis_powers() -> None:
         for p in (1.0, 4.0 / 3.0, 1.7):
             for M in (1e-300, 1e-12, 1e-6, 1e-3, 0.7, 8 / 3, 40.0, 1e9):
                 s = magnitude_axis(M, c, p)
-                want = -math.expm1(math.log1p(-M / (M + c)) / p)
+                x = math.log1p(-M / (M + c)) if M < c else math.log(c / (M + c))
+                want = -math.expm1(x / p)
                 if p == 4.0 / 3.0:
                     assert abs(s - want) <= 2.3e-16, (c, M)
                 else:
