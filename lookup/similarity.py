@@ -182,17 +182,15 @@ def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float]:
 def magnitude_axis(M: float, c: float, p: float) -> float:
     """s = 1 - (c / (M + c))^(1/p) of a magnitude M >= 0 (scale ``c``, power ``p``): M / (M +
     c) for p = 1; for p = 4/3 1 - z^3, z = (c / (M + c))^(1/4) by two square roots (s to
-    2e-16 absolute, so relative to 2e-16 / s at small M: the forces, about s times the slope
-    of the first cell, to 3e-16 of mu N; the division-free form is 16 ns per lookup faster
+    4.5e-16 absolute, so relative to 4.5e-16 / s at small M: the forces, about s times the
+    slope of the first cell, to 1e-15 of mu N; the division-free form is 16 ns per lookup faster
     than one exact in relative terms); else an exp and a log (relative to rounding)."""
-    inv = 1.0 / (M + c)
     if p == 1.0:
-        return M * inv
-    x = c * inv
+        return M / (M + c)
     if p == 4.0 / 3.0:
-        z = math.sqrt(math.sqrt(x))
+        z = math.sqrt(math.sqrt(c / (M + c)))  # exactly 1 at M = 0: s = 0, no force
         return 1.0 - z * z * z
-    return -math.expm1(math.log1p(-M * inv) / p)
+    return -math.expm1(math.log1p(-M / (M + c)) / p)
 
 
 @numba.njit(cache=True)

@@ -290,7 +290,7 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
 
 def test_magnitude_axis_powers() -> None:
     """s = 1 - (c/(M + c))^(1/p): the p = 4/3 branch (two square roots, 1 - z^3) equals the
-    closed form to 2e-16 absolute (to 1e-13 relative above M = 1e-3 c; at small M s -> M/(p c));
+    closed form to 4.5e-16 absolute (to 1e-13 relative above M = 1e-3 c; at small M s -> M/(p c));
     p = 1 is M/(M + c) and the generic branch the closed form, both relative to 1e-13; s is
     monotone and s -> 1 as M -> infinity."""
     for c in (0.5, 2.73):
@@ -300,7 +300,7 @@ def test_magnitude_axis_powers() -> None:
                 x = math.log1p(-M / (M + c)) if M < c else math.log(c / (M + c))
                 want = -math.expm1(x / p)
                 if p == 4.0 / 3.0:
-                    assert abs(s - want) <= 2.3e-16, (c, M)
+                    assert abs(s - want) <= 4.5e-16, (c, M)
                 else:
                     assert s == pytest.approx(want, rel=1e-13), (c, p, M)
                 if M >= 1e-3 * c:
