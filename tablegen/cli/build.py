@@ -79,7 +79,9 @@ def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
 
 
 _CREEP_SETTINGS = (("creep-ab-min", "ab_min"), ("creep-ab-max", "ab_max"),
-                   ("creep-scale", "scale"), ("creep-spin-exponent", "spin_exponent"))
+                   ("creep-scale", "scale"), ("creep-spin-exponent", "spin_exponent"),
+                   ("creep-magnitude-exponent", "magnitude_exponent"),
+                   ("creep-s-power", "s_power"), ("creep-s-split", "s_split"))
 _CONFIG_SETTINGS = (("fastsim-scheme", "scheme"), ("fastsim-bound", "bound"),
                     ("wheelset-y-step", "wheelset_y_step"))
 """--config settings without an option: (key, field of CreepGrid / BuildConfig)"""
@@ -217,8 +219,10 @@ def build_command(ctx, wheel, rail, config_file, print_config, out, fmt_name, ty
     creep = QUICK_CREEP if quick else EXACT_CREEP if creep_model == "exact" else DEFAULT_CREEP
     if creep_grid:
         creep = parse_creep_grid(creep_grid, creep)
-    creep = dataclasses.replace(creep, **{f: settings[k] for k, f in _CREEP_SETTINGS
-                                          if k in settings})
+    fields = {f: settings[k] for k, f in _CREEP_SETTINGS if k in settings}
+    if {"s_split", "s_power"} & fields.keys() and "scale" not in fields:
+        fields["scale"] = 0.0  # the scale that puts FASTSIM's spin kink at the split node
+    creep = dataclasses.replace(creep, **fields)
     if creep_model == "exact" and (exact_nx % 2 or exact_ny % 2):
         raise click.BadParameter(f"{exact_nx} x {exact_ny}: the exact solver halves its grid "
                                  "(extrapolation), both must be even",

@@ -53,13 +53,18 @@ FILE_KEYS: dict[str, tuple[type, str, str]] = {
     "creep-scale": (float, "", "c of the creep table's magnitude axis s = 1 - (c/(M + c))^(1/p)"),
     "creep-spin-exponent": (float, "", "q of the creep table's spin weight (a/b)^q above a/b = 1 "
                                        "(0.75; exact: 0.5)"),
+    "creep-magnitude-exponent": (float, "", "qm of the spin weight (a/b)^qm of the creep "
+                                            "table's magnitude M (1; exact: 0.5)"),
+    "creep-s-power": (float, "", "p of the creep table's magnitude axis (4/3; exact: 1)"),
+    "creep-s-split": (float, "", "s at which the creep table splits its s axis (0.4, FASTSIM's "
+                                 "spin kink; 0: none, exact)"),
     "fastsim-scheme": (str, "", "FASTSIM's scheme: midpoint or kalker"),
     "fastsim-bound": (str, "", "FASTSIM's traction bound: parabolic or elliptic"),
     "wheelset-y-step": (float, "mm", "spacing of the wheelset functions' lateral shifts"),
 }
 
 _GRID_KEYS = ("ty", "roll", "yaw", "creep-grid", "creep-ab-min", "creep-ab-max", "creep-scale",
-              "creep-spin-exponent")
+              "creep-spin-exponent", "creep-magnitude-exponent", "creep-s-power", "creep-s-split")
 """Keys a --quick given on the command line replaces."""
 
 _SCALE = {"mm": MM, "mrad": MRAD, "GPa": GPA, "": 1.0}
@@ -174,7 +179,7 @@ class ConfigCommand(click.Command):
 
 def _check_settings(path: Path, s: dict[str, Any]) -> None:
     """Range checks of the `FILE_KEYS` settings (the dataclasses check them again in SI)."""
-    from lookup.format import SPIN_EXPONENT_RANGE
+    from lookup.format import S_POWER_MAX, SPIN_EXPONENT_RANGE
     from tablegen.mechanics.fastsim import Bound, Scheme
 
     q_lo, q_hi = SPIN_EXPONENT_RANGE
@@ -185,6 +190,11 @@ def _check_settings(path: Path, s: dict[str, Any]) -> None:
              "creep-scale": (lambda v: v > 0, "a positive number"),
              "creep-spin-exponent": (lambda v: q_lo <= v <= q_hi,
                                      f"a number in [{q_lo:g}, {q_hi:g}]"),
+             "creep-magnitude-exponent": (lambda v: q_lo <= v <= q_hi,
+                                          f"a number in [{q_lo:g}, {q_hi:g}]"),
+             "creep-s-power": (lambda v: 1 <= v <= S_POWER_MAX,
+                               f"a number in [1, {S_POWER_MAX:g}]"),
+             "creep-s-split": (lambda v: 0 <= v < 1, "an s in [0, 1)"),
              "fastsim-scheme": (lambda v: v in get_args(Scheme), " or ".join(get_args(Scheme))),
              "fastsim-bound": (lambda v: v in get_args(Bound), " or ".join(get_args(Bound))),
              "wheelset-y-step": (lambda v: 0 < v <= 1, "a spacing in mm (0 .. 1)"),
@@ -307,6 +317,9 @@ def config_toml(description: Mapping[str, Any], title: str = "") -> str:
              ("creep-ab-max", creep["ab_max"], dc.ab_max, 1.0),
              ("creep-scale", creep["scale"], dc.scale, 1.0),
              ("creep-spin-exponent", creep["spin_exponent"], dc.spin_exponent, 1.0),
+             ("creep-magnitude-exponent", creep["magnitude_exponent"], dc.magnitude_exponent, 1.0),
+             ("creep-s-power", creep["s_power"], dc.s_power, 1.0),
+             ("creep-s-split", creep["s_split"], dc.s_split, 1.0),
              ("wheelset-y-step", grids["wheelset_y_step"], dcfg["wheelset_y_step"].default, MM))
     for key, value, default, scale in extra:
         if float(value) != default:
