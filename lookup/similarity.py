@@ -51,8 +51,10 @@ a/b = 1, so ``r = max(a/b, 1)^(qm - q)``) and the power ``p >= 1`` of the s axis
   attribute ``creep_s_split``, `lookup.layout.creep_extended`), so that no cubic spans it.
   The power p = 4/3 packs the nodes towards full sliding, where under spin the forces
   approach their limit like (1 - s) ln(1/(1 - s)) at p = 1 (infinite slope).
-- Exact tables: q = qm = 0.5, p = 1, c = 3, no split (the shipped exact creep table's map:
-  the exact theory has no such kink).
+- Exact tables: q = qm = 0.5, p = 1, c = 3, no split: the map of the shipped exact creep
+  table, built before this one (the exact theory's pure-spin curve turns as sharply, its
+  peak at (a/b) uphi = 2.6-2.73 for a/b 3-30, measured 2026-12-18: a split there is issue
+  19's next step).
 
 Weighting the spin by sqrt(a/b) balances its two traction terms (``-uphi Y`` along x, ``(a/b)
 uphi X`` along y) for slender ellipses (measured: the interpolation error at a/b = 10-30 drops
@@ -183,8 +185,8 @@ def magnitude_axis(M: float, c: float, p: float) -> float:
     """s = 1 - (c / (M + c))^(1/p) of a magnitude M >= 0 (scale ``c``, power ``p``): M / (M +
     c) for p = 1; for p = 4/3 1 - z^3, z = (c / (M + c))^(1/4) by two square roots (s to
     4.5e-16 absolute, so relative to 4.5e-16 / s at small M: the forces, about s times the
-    slope of the first cell, to 1e-15 of mu N; the division-free form is 16 ns per lookup faster
-    than one exact in relative terms); else an exp and a log (relative to rounding)."""
+    slope of the first cell, to 1e-15 of mu N; the division-free form is about 5 ns per lookup
+    faster than one exact in relative terms); else an exp and a log (relative to rounding)."""
     if p == 1.0:
         return M / (M + c)
     if p == 4.0 / 3.0:

@@ -274,8 +274,8 @@ DEFAULT_CREEP = CreepGrid()
 QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9)
 EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21, scale=3.0, spin_exponent=0.5,
                         magnitude_exponent=0.5, s_power=1.0, s_split=0.0)
-"""The exact theory's grid and map: that of the shipped exact creep table (no kink to split
-at, `lookup.similarity`)."""
+"""The exact theory's grid and map: that of the shipped exact creep table, built before the
+s split existed (`lookup.similarity`)."""
 """Default creep grid of an exact-theory table: the grid of the shipped exact creep table
 (`tablegen.table.shipped_creep`), half the FASTSIM default's nodes along s, t and sigma (an
 exact creep point costs about 36 ms and core, 5000 times a FASTSIM one), and its spin weight
