@@ -161,12 +161,15 @@ def spin_weight(a_over_b: float, q: float) -> float:
 @numba.njit(cache=True)
 def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
     """r = max(a/b, 1)^(qm - q): the magnitude's spin weight over the table's (module
-    docstring), 1 when qm = q; two square roots for qm - q = 0.25 (the FASTSIM default)."""
+    docstring), 1 when qm = q; two square roots for qm - q = 0.25 (the FASTSIM default), one
+    for 0.5 (q = 0.5, qm = 1: the exact theory's spin turn), else an exp and a log."""
     if qm == q:
         return 1.0
     r = max(a_over_b, 1.0)
     if qm - q == 0.25:
         return math.sqrt(math.sqrt(r))
+    if qm - q == 0.5:
+        return math.sqrt(r)
     return math.exp((qm - q) * math.log(r))
 
 

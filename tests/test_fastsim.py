@@ -12,8 +12,11 @@ from lookup.similarity import (
     creep_from_coordinates,
     flexibilities,
     magnitude_axis,
+    map_factors,
     reduced_creepages,
+    spin_extra,
     spin_weight,
+    weight_ratio,
 )
 from tablegen.mechanics.fastsim import (
     FastsimInputError,
@@ -254,7 +257,8 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
     folded queries land in the box with the signs of the odd symmetry and the mirror."""
     rng = np.random.default_rng(5)
     for c in (0.3, 3.0):
-        for cm in ((c, 0.5, 0.5, 1.0), (c, 0.75, 1.0, 4.0 / 3.0), (c, 1.0, 0.6, 1.7)):
+        for cm in ((c, 0.5, 0.5, 1.0), (c, 0.75, 1.0, 4.0 / 3.0), (c, 0.5, 1.0, 4.0 / 3.0),
+                   (c, 1.0, 0.6, 1.7)):
             for _ in range(200):
                 u = rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3, 3)
                 ab = 10.0 ** rng.uniform(-1.5, 1.5)
@@ -349,6 +353,17 @@ def test_spin_weight_is_continuous_at_a_over_b_one() -> None:
             d = (math.log(spin_weight(x * math.exp(h), q)) -
                  math.log(spin_weight(x * math.exp(-h), q))) / (2 * h)
             assert d == pytest.approx(slope, abs=1e-8)
+
+
+def test_weight_ratio_fast_paths_are_the_power() -> None:
+    """weight_ratio = max(a/b, 1)^(qm - q): its square-root paths (qm - q = 0.25, 0.5) and
+    map_factors' shared pair equal the power; 1 below a/b = 1 and for qm = q."""
+    for ab in (0.03, 0.5, 1.0, 2.0, 7.3, 30.0):
+        for q, qm in ((0.75, 1.0), (0.5, 1.0), (0.5, 0.5), (0.6, 1.3), (0.75, 0.75)):
+            want = max(ab, 1.0) ** (qm - q)
+            assert weight_ratio(ab, q, qm) == pytest.approx(want, rel=1e-14)
+            e, r = map_factors(ab, q, qm)
+            assert e == spin_extra(ab, q) and r == weight_ratio(ab, q, qm)
 
 
 @pytest.mark.parametrize(
