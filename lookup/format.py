@@ -189,7 +189,8 @@ POSE_DZ = ArraySpec(("ty_eff", "roll", "yaw"), "m",
 CREEP_DIMS: tuple[str, ...] = ("log_ab", "s", "t", "sigma", "component")
 CREEP_COORDS: dict[str, ArraySpec] = {
     "log_ab": ArraySpec(("log_ab",), "1", "ln(a/b)"),
-    "s": ArraySpec(("s",), "1", "mapped creepage magnitude m/(m+c), m = |ux|+|uy|+|uphi|"),
+    "s": ArraySpec(("s",), "1", "mapped creepage magnitude 1-(c/(M+c))^(1/p), M = |ux|+|uy|+"
+                                "|w| r (lookup.similarity)"),
     "t": ArraySpec(("t",), "1", "lateral share of the translational creepage |uy|/(|ux|+|uy|)"),
     "sigma": ArraySpec(("sigma",), "1", "spin share uphi/m (after folding ux, uy >= 0)"),
 }

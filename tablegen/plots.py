@@ -537,8 +537,8 @@ def _creep_map(result: dict, c: dict, model: str, path) -> str:
         fig, axs[:2], binned_errors(c["s"], c["sigma"], err, xe, ye), xe, ye, (1.0, 1.0, 100.0),
         "|ΔF| / (μ N) (%)",
         {"max": (tmax, f"max target {tmax:g} %"), "p99": (tp99, f"p99 target {tp99:g} %")},
-        "creepage s = m / (m + c) (-): 0 no slip, 1 sliding",
-        "spin share σ = w / m, w = uφ √(a/b) (-)")
+        "creepage s = 1 − (c / (M + c))^(1/p) (-): 0 no slip, 1 sliding",
+        "spin share σ = w / m, w = uφ k(a/b) (-)")
     bx = axs[2]
     ab = np.asarray(c["a_over_b"], dtype=float)
     _profile(bx, ab, err, np.geomspace(ab.min(), ab.max() * (1 + 1e-9), 13), 1.0, 100.0, "C0",

@@ -15,9 +15,10 @@ solver's ~36 ms per creep sample and per end-to-end contact (one core).
 Sections (all force errors are fractions of mu N: 0.002 = 0.2 %):
 
 1. ``creep`` — the creep table alone. a/b log-uniform over the table's range; reduced
-   creepages of L1 magnitude m = |ux| + |uy| + |uphi| with s = m/(m + c) uniform on (0, 1)
-   (no slip to full sliding), lateral share |uy|/(|ux| + |uy|) uniform on (0, 1), spin share
-   uphi/m uniform on (-1, 1), random signs (every octant: the symmetries are checked too).
+   creepages uniform in the table's own coordinates (`lookup.similarity`): the magnitude axis
+   s uniform on (0, 1) (no slip to full sliding), lateral share |uy|/(|ux| + |uy|) uniform on
+   (0, 1), spin share w/m uniform on (-1, 1), random signs (every octant: the symmetries are
+   checked too).
    Error: |(dfx, dfy)|, the vector norm of the tangential force error in units of mu N;
    ``mz``: |dMz| in units of mu N sqrt(ab). A FASTSIM table is also compared with the exact
    theory (at the table's nu, the exact solver's default grid) on the first ``exact_samples``

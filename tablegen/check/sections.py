@@ -169,9 +169,9 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
     """Section 1: creep table vs the direct normalised forces of the table's own creep model
     (`DirectModel.creep`). Returns (summary, worst, samples).
 
-    Random samples: a/b log-uniform over the table's range; the creepage magnitude mapped as
-    s = m/(m + c) uniform on (0, 1) (no slip to full sliding), the lateral share t uniform on
-    (0, 1), the spin share sigma uniform on (-1, 1), random signs (every octant, so the
+    Random samples: a/b log-uniform over the table's range; the table's magnitude axis s
+    (`lookup.similarity`) uniform on (0, 1) (no slip to full sliding), the lateral share t
+    uniform on (0, 1), the spin share sigma uniform on (-1, 1), random signs (every octant, so the
     symmetries are checked too). A FASTSIM table is also compared with the exact theory (at the
     table's nu, the exact solver's default grid) on the first ``exact_samples`` samples:
     ``summary["vs_exact"]`` (:func:`vs_exact`; None for an exact table).
