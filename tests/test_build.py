@@ -311,3 +311,27 @@ def test_the_sheared_axis_holds_the_box_at_every_roll_on_the_ty_nodes():
         # and no further than one step beyond the box at the extreme rolls
         k = grid.shear * np.array([grid.roll.values()[0], grid.roll.values()[-1]])
         assert u[0] > ty[0] + k.min() - grid.ty.step and u[-1] < ty[-1] + k.max() + grid.ty.step
+
+
+def _failing_task() -> None:
+    raise ValueError("this task failed")
+
+
+def _slow_task(path: str) -> int:
+    time.sleep(0.3)
+    Path(path).touch()
+    return 1
+
+
+def test_a_failed_task_stops_a_parallel_build_at_once(tmp_path):
+    """A task that raises in the process pool is reported when it fails, and the tasks still
+    queued are cancelled, not run first (the pool's exit waited for all of them: a failing
+    exact creep task surfaced only after the whole creep phase)."""
+    from tablegen.table.build import _Runner
+
+    tasks = [("fail", _failing_task, ())] + [(f"slow{i}", _slow_task, (str(tmp_path / str(i)),))
+                                             for i in range(40)]
+    with pytest.raises(ValueError, match="this task failed"):
+        for _ in _Runner(2, None).run(tasks):
+            pass
+    assert len(list(tmp_path.iterdir())) < 10  # the few the pool had handed out already

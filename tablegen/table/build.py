@@ -245,8 +245,12 @@ class _Runner:
                         yield None, None
                     yield None, self.READY
                 futs = {pool.submit(fn, *args): key for key, fn, args in tasks}
-                for fut in as_completed(futs):
-                    yield futs[fut], fut.result()
+                try:
+                    for fut in as_completed(futs):
+                        yield futs[fut], fut.result()
+                except BaseException:  # a failed task or an interrupt: report it now, do not
+                    pool.shutdown(wait=False, cancel_futures=True)  # run the queued tasks first
+                    raise
         else:
             if warm is not None:
                 warm[0](*warm[1])
