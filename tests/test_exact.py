@@ -15,6 +15,7 @@ from scipy.integrate import dblquad
 from lookup.similarity import hertz_reduced_creepages
 from tablegen.mechanics.exact import (
     DEFAULT_N,
+    MAX_SWEEPS,
     ExactInputError,
     _rect,
     contact_rows,
@@ -228,6 +229,33 @@ def test_symmetries() -> None:
     # pure longitudinal creepage: no lateral force, no moment
     fx, fy, mz = exact_normalised(0.7, 0.0, 0.0, 0.5, NU, nx=n, ny=n)
     assert fx < 0.0 and abs(fy) < 1e-6 and abs(mz) < 1e-6
+
+
+def test_a_spin_pole_limit_cycle_converges_damped() -> None:
+    """Strong spin on a slender ellipse (a node of the exact table's map: a/b 0.0525, s 0.8,
+    t 0.3, sigma -0.9): the plain Gauss-Seidel sweep cycles near the spin pole of the centre
+    row and did not converge in 2000 sweeps; damped (RELAX_EVERY) it converges, to a solution
+    of the discrete problem: traction on the bound against the slip, adhesion without slip."""
+    r = 30.0 ** (-13.0 / 15.0)
+    a, b = A_CIRC * math.sqrt(r), A_CIRC / math.sqrt(r)
+    # the node's creepages in the exact-theory groups xi G/(mu p0), eta G/(mu p0), phi a G/(mu p0)
+    q = MU * 3.0 * N_LOAD / (2.0 * math.pi * a * b) / G_MOD
+    res = exact(a, b, 1.1435086 * q, 0.6744455 * q, -1.8938614 * q / a, N_LOAD, MU, G_MOD, NU,
+                fields=True)
+    assert res.sweeps < MAX_SWEEPS
+    inside = res.state > 0
+    bound = MU * res.pn
+    pt = np.hypot(res.px, res.py)
+    st = np.hypot(res.sx, res.sy)
+    slip = res.state == 2
+    adh = res.state == 1
+    assert slip.sum() > 1000 and adh.any()
+    np.testing.assert_allclose(pt[slip], bound[slip], rtol=1e-6)
+    assert np.all(pt[inside] <= bound[inside] * (1 + 1e-12))
+    clear = slip & (st > 1e-2 * st.max())
+    cos = (res.px * res.sx + res.py * res.sy)[clear] / (pt * st)[clear]
+    np.testing.assert_allclose(cos, -1.0, atol=1e-4)
+    assert np.max(st[adh]) < 1e-5 * st.max()
 
 
 # ------------------------------------------------------------------ the solved fields

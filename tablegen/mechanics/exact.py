@@ -62,7 +62,15 @@ adhesion elements carried beyond their bound are put back onto it. The plain ele
 Gauss-Seidel in ``p`` (with ``B = (A(k+1) - A(k))/dx``) diverges: the upstream neighbour's
 coefficient equals the element's own. Each element's slip is summed afresh over all ``dp``
 (``O(n_contact)``, no drift), a sweep costs ``O(n_contact^2)``; sweeps stop when the largest
-traction change is below ``tol`` times the largest traction (20-70 sweeps).
+traction change is below ``tol`` times the largest traction (20-70 sweeps). A solve that has
+not converged after ``RELAX_EVERY`` sweeps is damped: each element then moves by ``omega``
+times its Gauss-Seidel step, ``omega`` halving every ``RELAX_EVERY`` sweeps down to
+``RELAX_MIN``, and the test is on the undamped step (change / omega). Measured: at strong spin
+on a slender ellipse (a/b 0.0525, reduced creepages (1.47, 0.63, -82.7), the exact table's
+node s 0.8, t 0.3, sigma -0.9) the plain sweep cycles on the centre row near the spin pole
+(traction steps of 2e-3 after 1600 sweeps, 3614 to 9461 sweeps or none within 20000 as the node
+moves by 1e-3); damped it converges in 107 sweeps, forces within 1e-6 mu N of the slow plain
+solution's.
 
 Grid extrapolation (default ``extrapolate=True``): the forces of the ``nx x ny`` grid and of
 the halved grid give ``F = 2 F(n) - F(n/2)`` (first-order Richardson; observed orders 1 to 1.4
@@ -155,6 +163,8 @@ DEFAULT_TOL = 1e-4
 """Gauss-Seidel stop: largest traction change in a sweep relative to the largest traction"""
 MAX_SWEEPS = 2000
 SLIDING_RIGID = 1e9
+RELAX_EVERY = 100
+RELAX_MIN = 0.125
 """rigid slip (units of mu p0/G) beyond which the full-sliding closed form is used"""
 
 ADHESION = 1
@@ -461,7 +471,10 @@ def _solve(
         k0 = nx
         l0 = ny - 1
         converged = False
+        omega = 1.0
         for sweep in range(max_sweeps):
+            if sweep > 0 and sweep % RELAX_EVERY == 0 and omega > RELAX_MIN:
+                omega *= 0.5  # a stalled sweep (a limit cycle at a spin pole): damp it
             change = 0.0
             for j in range(ny):
                 # each row from the trailing edge to the leading edge (as SteadyGS)
@@ -478,6 +491,9 @@ def _solve(
                     ox = px[j, i + 1]
                     oy = py[j, i + 1]
                     qx, qy, slipping = _local(s_x - dxx * ox, s_y - dyy * oy, dxx, dyy, g[i, j])
+                    if omega < 1.0:  # inside the bound: the old and new tractions are
+                        qx = ox + omega * (qx - ox)
+                        qy = oy + omega * (qy - oy)
                     state[i, j] = SLIP if slipping else ADHESION
                     sx[i, j] = s_x + dxx * (qx - ox)
                     sy[i, j] = s_y + dyy * (qy - oy)
@@ -507,7 +523,7 @@ def _solve(
             for j in range(ny):
                 for i in range(i0[j], i1[j] + 1):
                     pmax = max(pmax, math.hypot(px[j, i + 1], py[j, i + 1]))
-            if change <= tol * pmax:
+            if change <= tol * pmax * omega:  # the undamped step below tol
                 converged = True
                 break
         if not converged:
