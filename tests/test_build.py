@@ -335,3 +335,21 @@ def test_a_failed_task_stops_a_parallel_build_at_once(tmp_path):
         for _ in _Runner(2, None).run(tasks):
             pass
     assert len(list(tmp_path.iterdir())) < 10  # the few the pool had handed out already
+
+
+def test_a_failed_task_stops_a_dask_build_at_once(tmp_path):
+    """The same on a dask cluster: the failure is reported when it happens and the tasks not
+    yet run are cancelled on the cluster (they ran on, after the build had stopped)."""
+    distributed = pytest.importorskip("distributed")
+    from tablegen.table.build import _Runner
+
+    tasks = [("fail", _failing_task, ())] + [(f"slow{i}", _slow_task, (str(tmp_path / str(i)),))
+                                             for i in range(40)]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        with pytest.raises(ValueError, match="this task failed"):
+            for _ in _Runner(2, client).run(tasks):
+                pass
+        time.sleep(3.0)  # ten tasks' time on the two workers, had they run on
+    assert len(list(tmp_path.iterdir())) < 10

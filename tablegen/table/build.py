@@ -227,8 +227,12 @@ class _Runner:
                 yield None, self.READY
             futures = {client.submit(fn, *args, key=f"tablegen-{key}-{id(self)}", pure=False): key
                        for key, fn, args in tasks}
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
+            try:
+                for fut in as_completed(futures):
+                    yield futures[fut], fut.result()
+            except BaseException:  # as below: the tasks not yet run must not run on
+                client.cancel(list(futures))
+                raise
         elif self.workers > 1:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
