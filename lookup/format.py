@@ -46,8 +46,9 @@ FORMAT_NAME = "wheelrail-table"
 #: continued values next to a fold hold the fields' linear part (the fold weights' input); 6: the
 #: creep table's spin weight (a/b)^q above a/b = 1, root attribute creep_spin_exponent; 7: the
 #: creep map's magnitude exponent and s power, and the split of the s axis (root attributes
-#: creep_magnitude_exponent, creep_s_power, creep_s_split).
-FORMAT_VERSION = 7
+#: creep_magnitude_exponent, creep_s_power, creep_s_split); 8: the s axis's warp about its split
+#: (root attribute creep_s_warp).
+FORMAT_VERSION = 8
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -70,6 +71,7 @@ REQUIRED_ATTRS: tuple[str, ...] = (
     "creep_magnitude_exponent",
     "creep_s_power",
     "creep_s_split",
+    "creep_s_warp",
     "pose_shear",
     "manifest",
     "build_identity",
@@ -221,6 +223,29 @@ CREEP_QM_ATTR = "creep_magnitude_exponent"
 CREEP_SPOW_ATTR = "creep_s_power"
 CREEP_SPLIT_ATTR = "creep_s_split"
 S_POWER_MAX = 4.0
+#: Root attribute: the strength beta of the s axis's warp about its split (0: none; in
+#: [0, S_WARP_MAX], a monotone coordinate: `lookup.similarity.split_warp`, `warp_ok`).
+CREEP_WARP_ATTR = "creep_s_warp"
+S_WARP_MAX = 4.0
+S_WARP_WIDTH = 0.1
+"""Width w of the s axis's warp about its split (`lookup.similarity.split_warp`), in s."""
+
+
+def warp_ok(sk: float, beta: float) -> bool:
+    """The s warp about the split ``sk`` of strength ``beta`` (`lookup.similarity.split_warp`)
+    is a valid table coordinate: beta in [0, S_WARP_MAX] (0 also without a split) and its
+    slope at least a quarter everywhere (the bump's slope is >= -1/8, its chords' are
+    1/(1 + (sk/w)^2) and 1/(1 + ((1 - sk)/w)^2)). Plain Python (`lookup.layout` compiles
+    it): the CLI checks a grid without loading numba."""
+    if not 0.0 <= beta <= S_WARP_MAX:
+        return False
+    if beta == 0.0:
+        return True
+    if not 0.0 < sk < 1.0:
+        return False
+    chord = max(1.0 / (1.0 + (sk / S_WARP_WIDTH) ** 2),
+                1.0 / (1.0 + ((1.0 - sk) / S_WARP_WIDTH) ** 2))
+    return 1.0 - beta * (0.125 + chord) >= 0.25
 
 #: Kalker's coefficients as functions of ln(a/b) alone (at the table's Poisson ratio), on a
 #: uniform axis (group ``kalker``): the forces take c11, c22, c23 from here by linear
@@ -506,6 +531,10 @@ def check_root_attrs(attrs: Mapping[str, Any], where: str, verify: bool = True) 
     if not _number(j) or j != int(j) or j < 0:
         raise TableError(f"{where}: root attribute {CREEP_SPLIT_ATTR}={j!r} must be 0 or a node "
                          "index >= 2")
+    beta = attrs[CREEP_WARP_ATTR]
+    if not _number(beta) or not 0.0 <= beta <= S_WARP_MAX or (beta > 0 and j == 0):
+        raise TableError(f"{where}: root attribute {CREEP_WARP_ATTR}={beta!r} must be a number "
+                         f"in [0, {S_WARP_MAX:g}], 0 without an s split")
 
 
 def check_array(name: str, values: np.ndarray, entry: Mapping[str, Any], where: str) -> None:

@@ -82,6 +82,7 @@ from lookup.layout import (
     H_SPIN,
     H_SPOW,
     H_SSPLIT,
+    H_SWARP,
     H_T,
     H_TY,
     H_TYHI,
@@ -108,12 +109,13 @@ from lookup.similarity import (
 #: The creep table's header words a query needs (`creep_header`), a plain tuple: node counts
 #: and offsets of ln(a/b), s, t, sigma, int16 index of F in `int16_words` (pk), scale c,
 #: 1/steps (0: bisect), the creep map's spin exponent q, magnitude exponent qm and power p
-#: (`lookup.similarity`), the s node at which the s axis splits (0: none). Its items by name
-#: (a namedtuple made creep_kernel twice as slow):
+#: (`lookup.similarity`), the s node at which the s axis splits (0: none), its s value and
+#: the strength of the s warp about it. Its items by name (a namedtuple made creep_kernel
+#: twice as slow):
 CREEP_HEADER = ("nab", "ns", "nt", "nsig", "o_ab", "o_s", "o_t", "o_sig", "o_f", "scale",
-                "h_ab", "h_s", "h_t", "h_sig", "spin", "qm", "pow", "split")
-_HD_NAB, _HD_OAB, _HD_SCALE, _HD_SPIN, _HD_QM, _HD_POW = (
-    CREEP_HEADER.index(n) for n in ("nab", "o_ab", "scale", "spin", "qm", "pow"))
+                "h_ab", "h_s", "h_t", "h_sig", "spin", "qm", "pow", "split", "sk", "warp")
+_HD_NAB, _HD_OAB, _HD_SCALE, _HD_SPIN, _HD_QM, _HD_POW, _HD_SK, _HD_WARP = (
+    CREEP_HEADER.index(n) for n in ("nab", "o_ab", "scale", "spin", "qm", "pow", "sk", "warp"))
 
 
 @numba.njit(cache=True, inline="always")
@@ -195,7 +197,8 @@ def creep_header(pk):
     return (int(pk[H_NAB]), int(pk[H_NS]), int(pk[H_NT]), int(pk[H_NSIGMA]),
             int(pk[H_LOG_AB]), int(pk[H_S]), int(pk[H_T]), int(pk[H_SIGMA]), 4 * int(pk[H_F]),
             pk[H_SCALE], pk[H_INVH_AB], pk[H_INVH_S], pk[H_INVH_T], pk[H_INVH_SIGMA],
-            pk[H_SPIN], pk[H_QM], pk[H_SPOW], int(pk[H_SSPLIT]))
+            pk[H_SPIN], pk[H_QM], pk[H_SPOW], int(pk[H_SSPLIT]),
+            pk[H_SSPLIT] / max(pk[H_NS] - 1.0, 1.0), pk[H_SWARP])
 
 
 @numba.njit(cache=True, inline="always")
@@ -219,7 +222,7 @@ def _creep_locate(pk, hd, lab, s, t, sigma):
     extended block, `lookup.layout.creep_extended`: in it sigma node i of the lower half is
     i + 1, of the upper half i + 4; s node i is i + 1, or with a split at node j, i + 1 in
     the part below j and i + 4 above it)."""
-    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3, _, _, _, split = hd
+    nab, ns, nt, nsig, oab, o_s, o_t, o_sig, o_f, c, h0, h1, h2, h3, _, _, _, split, _, _ = hd
     i0, t0, _ = locate(pk, oab, nab, h0, lab)
     i1, t1 = _locate_inner(pk, o_s, ns, h1, s)
     i2, t2 = _locate_inner(pk, o_t, nt, h2, t)
@@ -242,7 +245,8 @@ def creep_cell(pk, hd, a_over_b, ux, uy, uphi):
     """
     lab, ab, outside = _creep_ratio(pk, hd, math.log(a_over_b), a_over_b)
     s, t, sigma, sign_x, sign_y = creep_coordinates(
-        ux, uy, uphi, ab, (hd[_HD_SCALE], hd[_HD_SPIN], hd[_HD_QM], hd[_HD_POW]))
+        ux, uy, uphi, ab, (hd[_HD_SCALE], hd[_HD_SPIN], hd[_HD_QM], hd[_HD_POW], hd[_HD_SK],
+                           hd[_HD_WARP]))
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 
@@ -257,7 +261,7 @@ def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
         w *= math.sqrt(ab / a_over_b)
     e, r = map_factors(ab, hd[_HD_SPIN], hd[_HD_QM])
     s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w * e, r, hd[_HD_SCALE],
-                                                       hd[_HD_POW])
+                                                       hd[_HD_POW], hd[_HD_SK], hd[_HD_WARP])
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 

@@ -28,7 +28,8 @@ each part on a 64-byte line):
                                     corners, or within `FOLD_NEAR` of its fold at one (the
                                     query reads the slot's fold margin: its validity, and the
                                     fold weights of `lookup.interp`)
-    creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`)
+    creep axes  ln(a/b), s, t, sigma  (`lookup.similarity.creep_coordinates`; s is warped
+                                    about its split, header `H_SWARP`: `split_warp`)
     creep F     [ab, t, s + g, sigma + 5, 3]   (fx, fy, mz) on the folded domain, int16 fixed
                                     point (value = q * scale of its output, header words
                                     `H_FQ`..+2: 1.5e-5 of the output's largest |value|), four per
@@ -59,6 +60,7 @@ import numba
 import numpy as np
 
 from lookup.format import FORCES_NFIELD, KALKER_ARRAYS, POSE_FIELD_INDEX, pose_box
+from lookup.similarity import warp_ok
 
 NFIELD = len(POSE_FIELD_INDEX)
 P_GAP = POSE_FIELD_INDEX["gap"]
@@ -99,7 +101,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 12
+PACK_VERSION = 13
 #: Header words (float64 each; counts and offsets are exact integers). The first pose axis
 #: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
@@ -126,7 +128,10 @@ H_MBEND = 44  # offset of the yaw bends of the fold margin (`margin_bends`)
 #: the creep map's magnitude exponent qm and s power p (`lookup.similarity`), and the s node j
 #: at which the creep block splits its s axis (0: none; `creep_extended`)
 H_QM, H_SPOW, H_SSPLIT = 45, 46, 47
-HEADER = 48
+#: the strength beta of the s axis's warp about its split (0: none;
+#: `lookup.similarity.split_warp`)
+H_SWARP = 48
+HEADER = 56  # words 49 .. 55 are free (zero)
 assert H_INVH_SIGMA < H_TY
 #: Words per slot record in pose block A (the forces' fields) and block B (the others).
 RECORD_A, RECORD_B = NF_FORCES, -(-(NFIELD - NF_FORCES) // 4) * 4
@@ -311,7 +316,7 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
          sigma: np.ndarray, F: np.ndarray, creep_scale: float, G: float,
          kalker_log_ab: np.ndarray, kalker_c: np.ndarray, shear: float = 0.0,
          spin_exponent: float = 0.5, magnitude_exponent: float | None = None,
-         s_power: float = 1.0, s_split: int = 0) -> np.ndarray:
+         s_power: float = 1.0, s_split: int = 0, s_warp: float = 0.0) -> np.ndarray:
     """The packed table of the module docstring from its parts (SI; checked for shape only).
 
     ``ty`` is the first pose axis, ty_eff = ty + ``shear`` roll (m/rad; 0: a plain ty axis);
@@ -323,7 +328,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     ``creep_scale`` c, ``spin_exponent`` q, ``magnitude_exponent`` qm (None: q) and
     ``s_power`` p: the creep map (`lookup.similarity`; the defaults are sqrt(a/b) on both
     sides of a/b = 1 and s = M/(M + c)); ``s_split`` the s node at which the creep block
-    splits its s axis (0: none, else 2 <= j <= ns - 3; `creep_extended`);
+    splits its s axis (0: none, else 2 <= j <= ns - 3; `creep_extended`), ``s_warp`` the
+    strength of the s axis's warp about it (0: none; `lookup.similarity.split_warp`, `warp_ok`);
     ``G`` shear modulus (Pa); ``kalker_log_ab`` (n,)
     uniform ln(a/b) nodes, ``kalker_c`` (n, 3) c11, c22, c23 there (the table's kalker/ group).
     """
@@ -361,6 +367,9 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
                          f"{s_power!r} must be finite, the power >= 1")
     if s_split != int(s_split) or not (s_split == 0 or 2 <= s_split <= ns - 3):
         raise ValueError(f"creep s split {s_split!r}: 0 or a node 2 .. {ns - 3}")
+    if not warp_ok(s_split / (ns - 1) if s_split else 0.0, float(s_warp)):
+        raise ValueError(f"creep s warp {s_warp!r} about the split at node {s_split}: not a "
+                         "monotone coordinate (`lookup.similarity.warp_ok`)")
     q, fscale = creep_quantised(F, int(s_split))
     i16 = np.zeros(-(-(q.size + CREEP_PAD) // 4) * 4, dtype=np.int16)
     i16[:q.size] = q.ravel()
@@ -383,7 +392,8 @@ def pack(ty: np.ndarray, roll: np.ndarray, yaw: np.ndarray, values: np.ndarray,
     head[H_INVH:H_INVH + len(PACK_AXES)] = [inv_step(a) for a in axes]
     head[[H_NK, H_KX0, H_KINVH]] = (kx.size, kx[0], kinv)
     head[H_FQ:H_FQ + CREEP_NOUT] = fscale
-    head[[H_SPIN, H_QM, H_SPOW, H_SSPLIT]] = (spin_exponent, qm, s_power, s_split)
+    head[[H_SPIN, H_QM, H_SPOW, H_SSPLIT, H_SWARP]] = (spin_exponent, qm, s_power, s_split,
+                                                       s_warp)
     if not math.isfinite(shear):
         raise ValueError(f"pose shear {shear!r} m/rad is not finite")
     box = pose_box((axes[0][0], axes[0][-1]), (axes[1][0], axes[1][-1]), shear)
@@ -535,6 +545,7 @@ def creep_spans_ok(pk):
             & ((split == 0.0) | ((split >= 2.0) & (split <= ns - 3.0)
                                  & (split == math.floor(split))))
             & (pk[H_SPOW] >= 1.0) & (pk[H_SPOW] < lim) & (abs(pk[H_QM]) < lim)
+            & warp_ok(split / max(ns - 1.0, 1.0) if split > 0.0 else 0.0, pk[H_SWARP])
             & (ns < lim) & (nt < lim) & (nsig < lim)
             & _span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
             & _span(pk, H_T, nt, length) & _span(pk, H_SIGMA, nsig, length)

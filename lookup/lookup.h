@@ -19,8 +19,8 @@
 #define LOOKUP_H
 
 /* packed table (lookup.layout): header words, read with (long)pk[LOOKUP_H_...] */
-#define LOOKUP_PACK_VERSION 12
-#define LOOKUP_HEADER 48
+#define LOOKUP_PACK_VERSION 13
+#define LOOKUP_HEADER 56
 #define LOOKUP_H_VERSION 0
 #define LOOKUP_H_NSLOT 4
 #define LOOKUP_H_NFIELD 5

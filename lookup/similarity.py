@@ -34,13 +34,16 @@ symmetry ``u -> -u`` (``f -> -f``) and the mirror ``(ux, uy, uphi) -> (ux, -uy, 
     t = uy / (ux + uy)            in [0, 1]   (share of lateral creep; 0 when ux = uy = 0)
     sigma = w / m                 in [-1, 1]  (share of spin; 0 when m = 0)
     M = ux + uy + |w| r(a/b)      (the magnitude of the s axis, r = :func:`weight_ratio`)
-    s = 1 - (c / (M + c))^(1/p)   in [0, 1]   (:func:`magnitude_axis`; p = 1: M / (M + c))
+    s = 1 - (c / (M + c))^(1/p)   in [0, 1]   (:func:`magnitude_axis`; p = 1: M / (M + c)),
+                                              warped about the split: :func:`split_warp`
 
-The creep map ``cmap = (c, q, qm, p)`` of a table (root attributes ``creep_scale``,
-``creep_spin_exponent``, ``creep_magnitude_exponent``, ``creep_s_power``) holds the scale
-``c > 0``, the spin exponent ``q`` of the weight ``k(a/b) = sqrt(a/b)`` for ``a/b <= 1``,
-``(a/b)^q`` above, the magnitude's exponent ``qm`` (its spin weight is ``(a/b)^qm`` above
-a/b = 1, so ``r = max(a/b, 1)^(qm - q)``) and the power ``p >= 1`` of the s axis.
+The creep map ``cmap = (c, q, qm, p, sk, beta)`` of a table (root attributes
+``creep_scale``, ``creep_spin_exponent``, ``creep_magnitude_exponent``, ``creep_s_power``,
+``creep_s_split``, ``creep_s_warp``) holds the scale ``c > 0``, the spin exponent ``q`` of
+the weight ``k(a/b) = sqrt(a/b)`` for ``a/b <= 1``, ``(a/b)^q`` above, the magnitude's
+exponent ``qm`` (its spin weight is ``(a/b)^qm`` above a/b = 1, so ``r = max(a/b,
+1)^(qm - q)``), the power ``p >= 1`` of the s axis, the s value ``sk`` of its split node (0:
+none) and the strength ``beta`` of its warp there (0: none).
 
 - FASTSIM tables: q = 0.75, qm = 1, p = 4/3, c = 2.732 (`tablegen.table.grid.CreepGrid`).
   FASTSIM's lateral spin traction has the parabolic bound's shape, so under pure spin its
@@ -50,7 +53,12 @@ a/b = 1, so ``r = max(a/b, 1)^(qm - q)``) and the power ``p >= 1`` of the s axis
   a/b >= 1; c = 2.732 puts it at s = 0.4, a node at which the table splits the s axis (root
   attribute ``creep_s_split``, `lookup.layout.creep_extended`), so that no cubic spans it.
   The power p = 4/3 packs the nodes towards full sliding, where under spin the forces
-  approach their limit like (1 - s) ln(1/(1 - s)) at p = 1 (infinite slope).
+  approach their limit like (1 - s) ln(1/(1 - s)) at p = 1 (infinite slope). The warp beta =
+  2 makes the nodes three times denser at the split: at a/b = 3 the pure-spin curve bends
+  sharply over (a/b) uphi = 2.4 .. 8/3, within one cell of the plain axis (measured on the
+  table's nodes, 41 s nodes: the pure-spin sweep's largest error 0.46 -> 0.15 % of mu N at
+  a/b = 3.1, 0.35 -> 0.15 % at 9.7; 3000 random (s, t, sigma) at 10 a/b nodes: max 1.06 ->
+  0.68 %, p99 0.233 -> 0.232 %).
 - Exact tables: q = qm = 0.5, p = 1, c = 3, no split: the map of the shipped exact creep
   table, built before this one (the exact theory's pure-spin curve turns as sharply, its
   peak at (a/b) uphi = 2.6-2.73 for a/b 3-30, measured 2026-12-18: a split there is issue
@@ -86,10 +94,14 @@ import math
 
 import numba
 
+from lookup.format import S_WARP_MAX, S_WARP_WIDTH
+from lookup.format import warp_ok as _format_warp_ok
+
 __all__ = ["flexibilities", "reduced_creepages", "hertz_reduced_creepages",
            "hertz_weighted_creepages", "creep_coordinates", "weighted_coordinates",
            "creep_from_coordinates", "spin_weight", "spin_extra", "weight_ratio",
-           "map_factors", "magnitude_axis", "SLIDING_MAGNITUDE"]
+           "map_factors", "magnitude_axis", "split_warp", "split_unwarp", "warp_ok",
+           "SLIDING_MAGNITUDE", "S_WARP_WIDTH", "S_WARP_MAX"]
 
 
 @numba.njit(cache=True)
@@ -199,6 +211,58 @@ def magnitude_axis(M: float, c: float, p: float) -> float:
 
 
 @numba.njit(cache=True)
+def _bump(x: float) -> float:
+    return x / (1.0 + (x / S_WARP_WIDTH) ** 2)
+
+
+@numba.njit(cache=True)
+def split_warp(s: float, sk: float, beta: float) -> float:
+    """The table's s coordinate of the magnitude axis value ``s`` (:func:`magnitude_axis`):
+    ``s + beta (g(s - sk) - l(s))`` with the bump ``g(x) = x / (1 + (x/w)^2)`` (w =
+    `S_WARP_WIDTH`) and ``l`` the line through its values at s = 0 and sk, and at sk and 1,
+    so that 0, the split ``sk`` and 1 stay fixed and the nodes, uniform in the warped
+    coordinate, are (1 + beta) times denser at the split (where FASTSIM's spin kink lies,
+    sharply turning just below it at a/b = 3 and 10) than without it. No warp for
+    ``beta = 0`` or no split (``sk = 0``). Smooth on each side of sk, which is a node where
+    the table splits its s axis anyway; monotone for `warp_ok` (sk, beta)."""
+    if beta == 0.0 or sk <= 0.0:
+        return s
+    x = s - sk
+    line = _bump(-sk) * (-x / sk) if x < 0.0 else _bump(1.0 - sk) * (x / (1.0 - sk))
+    return s + beta * (_bump(x) - line)
+
+
+@numba.njit(cache=True)
+def split_unwarp(v: float, sk: float, beta: float) -> float:
+    """The inverse of :func:`split_warp`: the magnitude axis value s whose warped coordinate is
+    ``v`` in [0, 1] (Newton's method kept inside a shrinking bracket; exact at 0, sk and 1)."""
+    if beta == 0.0 or sk <= 0.0 or v <= 0.0 or v >= 1.0 or v == sk:
+        return v
+    lo, hi = (0.0, sk) if v < sk else (sk, 1.0)
+    s = v
+    for _ in range(100):
+        f = split_warp(s, sk, beta) - v
+        if f > 0.0:
+            hi = s
+        else:
+            lo = s
+        x = s - sk
+        q = (x / S_WARP_WIDTH) ** 2
+        slope = _bump(sk) / sk if x < 0.0 else _bump(1.0 - sk) / (1.0 - sk)
+        d = 1.0 + beta * ((1.0 - q) / (1.0 + q) ** 2 - slope)
+        step = s - f / d
+        if not lo < step < hi:
+            step = 0.5 * (lo + hi)
+        if abs(step - s) <= 1e-16 or hi - lo <= 1e-16:
+            return step
+        s = step
+    return s
+
+
+warp_ok = numba.njit(cache=True)(_format_warp_ok)
+
+
+@numba.njit(cache=True)
 def hertz_reduced_creepages(
     a: float,
     b: float,
@@ -247,7 +311,7 @@ def hertz_weighted_creepages(a: float, b: float, N: float, mu: float, G: float, 
 @numba.njit(cache=True)
 def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, cmap):
     """Creep-table coordinates of reduced creepages at ellipse ratio a/b and creep map ``cmap
-    = (c, q, qm, p)`` (module docstring).
+    = (c, q, qm, p, sk, beta)`` (module docstring).
 
     Returns ``(s, t, sigma, sign_x, sign_y)``: ``fx`` of the query is ``sign_x`` times the
     table's, ``fy`` and ``mz`` are ``sign_y`` times. Infinite components give ``s = 1`` and
@@ -255,16 +319,18 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, cmap):
     finite spin beyond 1.8e308 / k(a/b) becomes infinite when weighted, its own limit).
     Finite components whose sum overflows give ``s = 1`` with their own ratios.
     """
-    c, q, qm, p = cmap
+    c, q, qm, p, sk, beta = cmap
     e, r = map_factors(a_over_b, q, qm)
-    return weighted_coordinates(ux, uy, uphi * (math.sqrt(a_over_b) * e), r, c, p)
+    return weighted_coordinates(ux, uy, uphi * (math.sqrt(a_over_b) * e), r, c, p, sk, beta)
 
 
 @numba.njit(cache=True)
-def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: float):
+def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: float,
+                         sk: float, beta: float):
     """:func:`creep_coordinates` of reduced creepages whose spin is already weighted,
     ``w = uphi k(a/b)`` (the weight is positive, so it commutes with the folding), with the
-    magnitude's weight ratio ``r`` (:func:`weight_ratio`), scale ``c`` and power ``p``."""
+    magnitude's weight ratio ``r`` (:func:`weight_ratio`), scale ``c``, power ``p`` and the
+    s warp about the split ``sk`` of strength ``beta`` (:func:`split_warp`)."""
     if math.isinf(ux) or math.isinf(uy) or math.isinf(w):
         ux = math.copysign(1.0, ux) if math.isinf(ux) else 0.0
         uy = math.copysign(1.0, uy) if math.isinf(uy) else 0.0
@@ -288,19 +354,20 @@ def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: 
         infinite = True
     t = uy / lin if lin > 0.0 else 0.0
     sigma = w / m if m > 0.0 else 0.0
-    s = 1.0 if infinite else magnitude_axis(lin + abs(w) * r, c, p)
+    s = 1.0 if infinite else split_warp(magnitude_axis(lin + abs(w) * r, c, p), sk, beta)
     return s, t, sigma, sign_x, sign_y
 
 
 @numba.njit(cache=True)
 def creep_from_coordinates(s: float, t: float, sigma: float, a_over_b: float, cmap):
     """Reduced creepages ``(ux, uy, uphi)`` (ux, uy >= 0) at creep-table coordinates (creep map
-    ``cmap = (c, q, qm, p)``).
+    ``cmap = (c, q, qm, p, sk, beta)``).
 
     Inverse of :func:`creep_coordinates` on the stored domain; ``s = 1`` gives the finite
     ``M = SLIDING_MAGNITUDE`` (full sliding, the ratios exact).
     """
-    c, q, qm, p = cmap
+    c, q, qm, p, sk, beta = cmap
+    s = split_unwarp(s, sk, beta)
     if s >= 1.0:
         M = SLIDING_MAGNITUDE
     elif p == 1.0:

@@ -280,9 +280,14 @@ class Table:
         self.creep_magnitude_exponent = float(self.attrs[fmt.CREEP_QM_ATTR])
         self.creep_s_power = float(self.attrs[fmt.CREEP_SPOW_ATTR])
         self.creep_s_split = int(self.attrs[fmt.CREEP_SPLIT_ATTR])
-        #: (c, q, qm, p): the creep map of `lookup.similarity.creep_coordinates`
+        #: the strength of the s axis's warp about the split (0: none; `split_warp`)
+        self.creep_s_warp = float(self.attrs[fmt.CREEP_WARP_ATTR])
+        #: (c, q, qm, p, sk, beta): the creep map of `lookup.similarity.creep_coordinates`,
+        #: sk the s value of the split node (0: none)
         self.creep_map = (self.creep_scale, self.creep_spin_exponent,
-                          self.creep_magnitude_exponent, self.creep_s_power)
+                          self.creep_magnitude_exponent, self.creep_s_power,
+                          self.creep_s_split / (self.s.size - 1) if self.creep_s_split else 0.0,
+                          self.creep_s_warp)
         #: the theory that filled creep/F: "fastsim" or "exact" (Kalker's exact theory, at the
         #: table's material nu; root attribute ``creep_model``, absent in older FASTSIM tables)
         self.creep_model: str = str(self.attrs.get("creep_model",
@@ -297,7 +302,7 @@ class Table:
                                    self.log_ab, self.s, self.t, self.sigma, F, self.creep_scale,
                                    self.G, self.kalker_log_ab, self.kalker_c, self.shear,
                                    self.creep_spin_exponent, self.creep_magnitude_exponent,
-                                   self.creep_s_power, self.creep_s_split)
+                                   self.creep_s_power, self.creep_s_split, self.creep_s_warp)
         except ValueError as e:
             raise TableError(f"{where}: {e}") from None
         parts = layout.unpack(self._pk)
@@ -364,7 +369,8 @@ class Table:
             f"creep grid (creep_scale c = {self.creep_scale:g}, spin weight (a/b)^"
             f"{self.creep_spin_exponent:g} above a/b = 1, magnitude's (a/b)^"
             f"{self.creep_magnitude_exponent:g}, s power {self.creep_s_power:.6g}, "
-            + (f"s split at node {self.creep_s_split}" if self.creep_s_split else "no s split")
+            + (f"s split at node {self.creep_s_split}, warp {self.creep_s_warp:g}"
+               if self.creep_s_split else "no s split")
             + "):",
             rng("a/b", np.exp(self.log_ab), "-"),
             rng("s", self.s, "-"),

@@ -130,12 +130,14 @@ def test_node_values_equal_direct_path(tiny_table):
     # The creep table node equals the direct normalised FASTSIM at the unmapped creepages.
     F, lab = arr["creep/F"], arr["creep/log_ab"]
     attrs = fmt.read_root_attrs(tiny_table)
-    cmap = tuple(attrs[k] for k in ("creep_scale", "creep_spin_exponent",
-                                    "creep_magnitude_exponent", "creep_s_power"))
-    # a FASTSIM table's map: spin weight (a/b)^0.75 above a/b = 1, the magnitude's (a/b)^1,
-    # s power 4/3, FASTSIM's spin kink at the split node (of 5 s nodes, the nearest to 0.4)
-    assert cmap[1:] == (0.75, 1.0, 4.0 / 3.0)
     j = attrs["creep_s_split"]
+    cmap = tuple(attrs[k] for k in ("creep_scale", "creep_spin_exponent",
+                                    "creep_magnitude_exponent", "creep_s_power")) + (
+        arr["creep/s"][j], attrs["creep_s_warp"])
+    # a FASTSIM table's map: spin weight (a/b)^0.75 above a/b = 1, the magnitude's (a/b)^1,
+    # s power 4/3, FASTSIM's spin kink at the split node (of 5 s nodes, the nearest to 0.4),
+    # the s axis warped about it (strength 2)
+    assert cmap[1:4] == (0.75, 1.0, 4.0 / 3.0) and cmap[5] == 2.0
     assert j == 2
     assert magnitude_axis(FASTSIM_SPIN_KINK, cmap[0], cmap[3]) == pytest.approx(
         arr["creep/s"][j], rel=1e-12)

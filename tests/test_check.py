@@ -47,7 +47,7 @@ def _with_creep_offset(table, offset: float):
                          table.log_ab, table.s, table.t, table.sigma, F, table.creep_scale,
                          table.G, table.kalker_log_ab, table.kalker_c, table.shear,
                          table.creep_spin_exponent, table.creep_magnitude_exponent,
-                         table.creep_s_power, table.creep_s_split)
+                         table.creep_s_power, table.creep_s_split, table.creep_s_warp)
     parts = layout.unpack(t._pk)
     t.F, t.creep_resolution = parts["F"], 0.5 * parts["F_scale"]
     return t

@@ -13,18 +13,19 @@ from tests.test_lookup_table import creep_atol
 
 C = 0.8
 Q = 0.75  # the spin exponent: (a/b)^0.75 above a/b = 1 (LOG_AB spans both sides)
-CMAP = (C, Q, 1.0, 4.0 / 3.0)  # FASTSIM's map: the magnitude weighted by a/b, s power 4/3
+CMAP = (C, Q, 1.0, 4.0 / 3.0, 0.0, 0.0)  # FASTSIM's map (a/b-weighted magnitude, s power 4/3)
+WARP = 2.0  # the s warp of `test_creep_interpolant_with_a_warped_split_...`
 LOG_AB = np.log(np.array([0.25, 1.0, 4.0]))
 S = np.linspace(0.0, 1.0, 6)
 T = np.linspace(0.0, 1.0, 4)
 SIGMA = np.linspace(-1.0, 1.0, 7)
 
 
-def _table(F, split=0):
+def _table(F, split=0, warp=0.0):
     p = _parts(np.random.default_rng(0))
     p.update(log_ab=LOG_AB, s=S, t=T, sigma=SIGMA, F=F)
     return layout.pack(**p, creep_scale=C, G=8e10, spin_exponent=Q, magnitude_exponent=1.0,
-                       s_power=4.0 / 3.0, s_split=split)
+                       s_power=4.0 / 3.0, s_split=split, s_warp=warp)
 
 
 def _sampled(f):
@@ -32,13 +33,17 @@ def _sampled(f):
     return np.stack(f(*g), axis=-1)
 
 
+def _at(pk, lab, s, t, sigma, cmap=CMAP):
+    """The interpolant at table coordinates (ux, uy >= 0: no fold) of the map ``cmap``."""
+    return _at_map(pk, lab, s, t, sigma, cmap)
+
+
 @numba.njit
-def _at(pk, lab, s, t, sigma):
-    """The interpolant at table coordinates (ux, uy >= 0: no fold)."""
+def _at_map(pk, lab, s, t, sigma, cmap):
     out = np.empty((lab.size, 3))
     for k in range(lab.size):
         ab = np.exp(lab[k])
-        ux, uy, uphi = creep_from_coordinates(s[k], t[k], sigma[k], ab, CMAP)
+        ux, uy, uphi = creep_from_coordinates(s[k], t[k], sigma[k], ab, cmap)
         fx, fy, mz, _ = creep_point(pk, ab, ux, uy, uphi)
         out[k, 0], out[k, 1], out[k, 2] = fx, fy, mz
     return out
@@ -103,6 +108,22 @@ def test_creep_interpolant_with_an_s_split_reproduces_a_kink_at_its_node():
     hi = _at(split, lab, np.full(lab.size, S[2] + 1e-12), t, sigma)
     assert np.abs(lo - hi).max() < 1e-9
     np.testing.assert_array_equal(layout.unpack(split)["F"], layout.unpack(_table(F))["F"])
+
+
+def test_creep_interpolant_with_a_warped_split_is_that_of_the_warped_coordinate():
+    """With the s axis warped about its split (`lookup.similarity.split_warp`, header
+    H_SWARP) the block holds node values at the uniform warped coordinate: creepages mapped
+    from it (the inverse warp) come back to the same interpolant, kink at the split included,
+    and a table read without its warp (the header word cleared) puts them elsewhere."""
+    F = _sampled(_kinked)
+    q = _random_coordinates(np.random.default_rng(8), 3000)
+    want = np.stack(_kinked(*q), axis=-1)
+    warped = _table(F, split=2, warp=WARP)
+    cmap = CMAP[:4] + (S[2], WARP)
+    assert np.abs(_at(warped, *q, cmap=cmap) - want).max() <= creep_atol(F)
+    plain = np.array(warped)
+    plain[layout.H_SWARP] = 0.0
+    assert np.abs(_at(plain, *q, cmap=cmap) - want).max() > 10 * creep_atol(F)
 
 
 def test_creep_interpolant_is_cubic_not_higher():

@@ -307,9 +307,9 @@ def _catmull_rom(axis, x, lo, hi):
 
 
 def _ref_creep(table, ab, ux, uy, uphi):
-    """(fx, fy, mz) (n, 3), their scale, outside: fold, mirror, then linear in ln(a/b) and t,
-    Catmull-Rom in the s part (split at node table.creep_s_split) and in the sigma half holding
-    the query, on table.F, |(fx, fy)| bounded by the nodes' largest."""
+    """(fx, fy, mz) (n, 3), their scale, outside: fold, mirror, warp s about its split, then
+    linear in ln(a/b) and t, Catmull-Rom in the s part (split at node table.creep_s_split) and
+    in the sigma half holding the query, on table.F, |(fx, fy)| bounded by the nodes' largest."""
     lab = np.log(ab)
     outside = (lab < table.log_ab[0]) | (lab > table.log_ab[-1])
     lab = np.clip(lab, table.log_ab[0], table.log_ab[-1])
@@ -332,6 +332,12 @@ def _ref_creep(table, ab, ux, uy, uphi):
                                                               - table.creep_spin_exponent))
         c = table.creep_scale
         s = np.where(inf, 1.0, 1.0 - (c / (M + c)) ** (1.0 / table.creep_s_power))
+        if table.creep_s_warp > 0:  # warped about the split: a bump less its chords
+            sk, wd = table.s[table.creep_s_split], 0.1
+            bump = lambda x: x / (1.0 + (x / wd) ** 2)  # noqa: E731
+            chord = np.where(s < sk, bump(-sk) * (sk - s) / sk,
+                             bump(1.0 - sk) * (s - sk) / (1.0 - sk))
+            s = s + table.creep_s_warp * (bump(s - sk) - chord)
     F = table.F.astype(np.float64)
     n = ab.size
     linear = [_cell(a, x)[:2] for a, x in ((table.log_ab, lab), (table.t, t))]

@@ -7,6 +7,8 @@ import pytest
 from scipy.integrate import quad
 
 from lookup.similarity import (
+    S_WARP_MAX,
+    S_WARP_WIDTH,
     SLIDING_MAGNITUDE,
     creep_coordinates,
     creep_from_coordinates,
@@ -16,6 +18,9 @@ from lookup.similarity import (
     reduced_creepages,
     spin_extra,
     spin_weight,
+    split_unwarp,
+    split_warp,
+    warp_ok,
     weight_ratio,
 )
 from tablegen.mechanics.fastsim import (
@@ -257,8 +262,8 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
     folded queries land in the box with the signs of the odd symmetry and the mirror."""
     rng = np.random.default_rng(5)
     for c in (0.3, 3.0):
-        for cm in ((c, 0.5, 0.5, 1.0), (c, 0.75, 1.0, 4.0 / 3.0), (c, 0.5, 1.0, 4.0 / 3.0),
-                   (c, 1.0, 0.6, 1.7)):
+        for cm in ((c, 0.5, 0.5, 1.0, 0.0, 0.0), (c, 0.75, 1.0, 4.0 / 3.0, 0.4, 2.0),
+                   (c, 0.5, 1.0, 4.0 / 3.0, 0.0, 0.0), (c, 1.0, 0.6, 1.7, 0.3, 1.0)):
             for _ in range(200):
                 u = rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3, 3)
                 ab = 10.0 ** rng.uniform(-1.5, 1.5)
@@ -270,26 +275,50 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
                                            atol=1e-14 * np.abs(u).sum() * 6)
                 assert sx == math.copysign(1.0, u[0]) and sy == sx * math.copysign(1.0,
                                                                                 u[1] * sx)
-        ex = (c, 0.5, 0.5, 1.0)
+        ex = (c, 0.5, 0.5, 1.0, 0.0, 0.0)
         assert creep_coordinates(c, 0.0, 0.0, 4.0, ex)[0] == 0.5  # M = c is mid-axis (p = 1)
         # spin is weighted by sqrt(a/b) up to a/b = 1 and by (a/b)^q above: uphi = 1 at
         # a/b = 4 counts as 2 with q = 0.5 and as 4^0.75 = 2.83 with q = 0.75, at a/b = 1/4 as
         # 1/2 whatever q
         assert creep_coordinates(1.0, 1.0, 1.0, 4.0, ex)[2] == 0.5
-        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, (c, 0.75, 1.0, 4 / 3))[2] == pytest.approx(
+        fs = (c, 0.75, 1.0, 4 / 3, 0.4, 2.0)
+        assert creep_coordinates(1.0, 1.0, 1.0, 4.0, fs)[2] == pytest.approx(
             4**0.75 / (2 + 4**0.75), rel=1e-15)
-        for cm in (ex, (c, 0.75, 1.0, 4 / 3)):
+        for cm in (ex, fs):
             assert creep_coordinates(1.0, 1.0, 2.0, 0.25, cm)[2] == pytest.approx(1 / 3,
                                                                                  rel=1e-15)
         # the magnitude of the s axis weighs the spin by (a/b)^qm: at a/b = 16, qm = 1,
         # ux = 1 and uphi = 1/16 make M = 2 (p = 1: s = 2/(2 + c))
-        assert creep_coordinates(1.0, 0.0, 1 / 16, 16.0, (c, 0.75, 1.0, 1.0))[0] == \
+        assert creep_coordinates(1.0, 0.0, 1 / 16, 16.0, (c, 0.75, 1.0, 1.0, 0.0, 0.0))[0] == \
             pytest.approx(2 / (2 + c), rel=1e-15)
         # Infinite creepages are full sliding with equal rates of divergence.
-        assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, (c, 0.75, 1.0, 4 / 3)) == \
-            (1.0, 0.5, 0.0, 1.0, -1.0)
+        assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, fs) == (1.0, 0.5, 0.0, 1.0, -1.0)
         assert creep_from_coordinates(1.0, 0.25, 0.5, 4.0, ex) == pytest.approx(
             (0.375 * SLIDING_MAGNITUDE, 0.125 * SLIDING_MAGNITUDE, 0.25 * SLIDING_MAGNITUDE))
+
+
+def test_split_warp_fixes_the_ends_and_the_split_and_refines_there() -> None:
+    """The s warp keeps 0, the split and 1 (exactly: the split stays a node), is increasing,
+    its inverse is exact to rounding, its slope at the split is 1 + beta (nodes uniform in the
+    warped coordinate are 1 + beta times denser there, minus the lines' small slope), and
+    `warp_ok` refuses what would not be monotone."""
+    for sk, beta in ((0.4, 2.0), (0.375, 2.0), (0.25, 1.0), (0.6, 3.0)):
+        assert warp_ok(sk, beta)
+        for x in (0.0, sk, 1.0):
+            assert split_warp(x, sk, beta) == x and split_unwarp(x, sk, beta) == x
+        v = np.linspace(0.0, 1.0, 20001)
+        s = np.array([split_unwarp(x, sk, beta) for x in v])
+        assert np.all(np.diff(s) > 0)
+        np.testing.assert_allclose([split_warp(x, sk, beta) for x in s], v, rtol=0, atol=1e-15)
+        h = 1e-7
+        for side in (-1.0, 1.0):  # one-sided slopes at the split
+            lines = 1 / (1 + ((sk if side < 0 else 1 - sk) / S_WARP_WIDTH) ** 2)
+            slope = side * (split_warp(sk + side * h, sk, beta) - sk) / h
+            assert slope == pytest.approx(1 + beta * (1 - lines), rel=1e-6)
+    assert split_warp(0.3, 0.4, 0.0) == 0.3 and split_warp(0.3, 0.0, 2.0) == 0.3
+    assert not warp_ok(0.4, S_WARP_MAX + 0.5) and not warp_ok(0.4, -1.0)
+    assert not warp_ok(0.05, 2.0)  # a split near 0: the line's slope, the bump, not monotone
+    assert not warp_ok(0.0, 1.0) and warp_ok(0.0, 0.0)
 
 
 def test_magnitude_axis_powers() -> None:

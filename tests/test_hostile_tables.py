@@ -90,6 +90,7 @@ EDITS = {  # what a careless or hostile edit of the metadata looks like
     "creep_magnitude_exponent 0.75": lambda a: a.update(creep_magnitude_exponent=0.75),
     "creep_s_power 1": lambda a: a.update(creep_s_power=1.0),
     "creep_s_split 0": lambda a: a.update(creep_s_split=0),
+    "creep_s_warp 0": lambda a: a.update(creep_s_warp=0.0),
     "placement.gauge 1440": lambda a: a["placement"].update(gauge=1.44),
     "wheel name": lambda a: a.update(wheel="S1002-worn"),
     "rail name": lambda a: a.update(rail="60E2"),
@@ -183,6 +184,9 @@ MALFORMED = {
     "creep_s_split 2.5": lambda a: a.update(creep_s_split=2.5),
     "creep_s_split -1": lambda a: a.update(creep_s_split=-1),
     "creep_s_split missing": lambda a: a.pop("creep_s_split"),
+    "creep_s_warp 5": lambda a: a.update(creep_s_warp=5.0),
+    "creep_s_warp text": lambda a: a.update(creep_s_warp="2"),
+    "creep_s_warp missing": lambda a: a.pop("creep_s_warp"),
     "placement a number": lambda a: a.update(placement=1.435),
     "placement.gauge text": lambda a: a["placement"].update(gauge="1435 mm"),
     "grids a list": lambda a: a.update(grids=[]),
@@ -498,7 +502,7 @@ def test_huge_finite_creepages_are_the_full_sliding_limit_not_nan(pristine, u):
     result as the infinite creepages of the same signs and ratios."""
     from lookup.similarity import creep_coordinates
 
-    s, t, sigma, _, _ = creep_coordinates(*u, 1.0, (3.0, 0.75, 1.0, 4.0 / 3.0))
+    s, t, sigma, _, _ = creep_coordinates(*u, 1.0, (3.0, 0.75, 1.0, 4.0 / 3.0, 0.4, 2.0))
     assert np.isfinite([s, t, sigma]).all()
     table = open_table(pristine["zarr"])
     got = table.creep(1.0, *u)

@@ -83,7 +83,9 @@ def _crafted(pk):
              ("length beyond the buffer", layout.H_LENGTH, None, layout.LAYOUT_SHORT),
              ("1/step inf", layout.H_INVH_TY, np.inf, layout.LAYOUT_POSE),
              ("1/step negative", layout.H_INVH_S, -1.0, layout.LAYOUT_CREEP),
-             ("kalker 1/step NaN", layout.H_KINVH, np.nan, layout.LAYOUT_KALKER)]
+             ("kalker 1/step NaN", layout.H_KINVH, np.nan, layout.LAYOUT_KALKER),
+             ("s warp NaN", layout.H_SWARP, np.nan, layout.LAYOUT_CREEP),
+             ("s warp not monotone", layout.H_SWARP, 4.5, layout.LAYOUT_CREEP)]
     for name, word, value, code in edits:
         b = pk.copy()
         if value is None:
@@ -113,7 +115,7 @@ def test_every_hostile_buffer_gets_its_code_and_every_entry_point_refuses_it(pk)
     ends at a PROT_NONE page), and a creep query on a table whose other parts are broken gives
     the clean table's bits."""
     cases = _crafted(pk)
-    assert len(cases) == 23
+    assert len(cases) == 25
     clean = creep_point(pk, 1.0, 0.1, 0.1, 0.1)
     for name, buf, code in cases:
         buf = guarded(buf)  # a read past the end is a segfault

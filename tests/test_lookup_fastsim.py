@@ -34,7 +34,7 @@ CSIGMA = np.array([-1.0, -0.6, -0.2, 0.0, 0.2, 0.6, 1.0])
 
 def _unmap(s, t, sigma, ab):
     """Reduced creepages (ux, uy, uphi) at creep-table coordinates and a/b, broadcast."""
-    cmap = (CREEP_SCALE, SPIN_EXPONENT, MAGNITUDE_EXPONENT, S_POWER)
+    cmap = (CREEP_SCALE, SPIN_EXPONENT, MAGNITUDE_EXPONENT, S_POWER, 0.0, 0.0)  # no split
     f = np.vectorize(lambda a, b, c, r: creep_from_coordinates(a, b, c, r, cmap))
     return f(s, t, sigma, ab)
 

@@ -10,11 +10,10 @@ from lookup import OutsideTableError, open_table
 from tablegen.mechanics.hertz import hertz, hertz_constants
 from tests.test_lookup_table import (
     BASE,
-    CREEP_SCALE,
+    CREEP_K,
     CS,
     NSLOT,
     ROLL,
-    S_POWER,
     TY,
     TY_FLANGE,
     YAW,
@@ -129,10 +128,9 @@ def test_kalker_linear_limit_through_the_similarity_scaling(table, which):
     creep = 1e-9  # reduced creepage ~1e-6: s = 1 - (c/(M+c))^(1/p) is linear in M to 1e-6
     # the slope at s = 0 is the one-sided quadratic (4 f1 - f2 - 3 f0)/(2 h) of the int16 nodes
     # (Catmull-Rom with the ghost node): each rounded by creep_resolution, so off by at most
-    # 8 r/(2 h) of the synthetic slope (4/pi) c
+    # 8 r/(2 h) of the synthetic slope CREEP_K
     h = CS[1] - CS[0]
-    rtol = 4.0 * table.creep_resolution[:2].max() / (h * 4.0 / np.pi * CREEP_SCALE * S_POWER) \
-        + 1e-6
+    rtol = 4.0 * table.creep_resolution[:2].max() / (h * CREEP_K) + 1e-6
     kw = {"xi": 0.0, "eta": 0.0, "phi": 0.0, which: creep}
     for mu in (0.1, 0.4):
         res = table.forces(t, r, y, mu=mu, N=7e4, **kw)

@@ -36,6 +36,14 @@ SPIN_EXPONENT = 0.75
 MAGNITUDE_EXPONENT = 1.0  # FASTSIM's creep map (lookup.similarity)
 S_POWER = 4.0 / 3.0
 S_SPLIT = 2  # the s node at which the creep block splits its s axis
+S_WARP = 1.0  # the strength of the s axis's warp about it
+_Q = (CS[S_SPLIT] / 0.1) ** 2  # (sk / the warp's width)^2
+#: the warp's slope at s = 0 (the bump's slope at -sk less its chord's): the table's s is this
+#: times the magnitude axis there
+WARP_SLOPE0 = 1.0 + S_WARP * ((1.0 - _Q) / (1.0 + _Q) ** 2 - 1.0 / (1.0 + _Q))
+#: the synthetic creep table's slope along its s at s = 0: FASTSIM's no-slip -(4/pi) u,
+#: with s = M / (p c) to first order on the magnitude axis, times the warp's slope
+CREEP_K = 4.0 / math.pi * CREEP_SCALE * S_POWER / WARP_SLOPE0
 KALKER_LOG_AB = np.linspace(LOG_AB[0], LOG_AB[-1], 9)
 G = 8.0e10
 
@@ -97,8 +105,8 @@ def creep_atol(F: np.ndarray) -> float:
 def creep_fn(log_ab, s, t, sigma):
     """A multilinear (fx, fy, mz) on the stored creep box (ln a/b, s, t, sigma), all product
     terms present; roughly the linear law fx = -(4/pi) ux, fy = -(4/pi) uy near s = 0 (where
-    s = M / (p c) to first order)."""
-    k = 4.0 / math.pi * CREEP_SCALE * S_POWER
+    s = M / (p c) times the warp's slope `WARP_SLOPE0` to first order)."""
+    k = CREEP_K
     fx = -k * s * (1.0 - t) + 0.3 * s * t * sigma + 0.02 * log_ab * s * sigma
     fy = -k * s * t + 0.2 * s * sigma - 0.01 * log_ab * t * sigma
     mz = -0.5 * s * sigma + 0.1 * log_ab * s * t + 0.05 * log_ab * sigma
@@ -121,6 +129,10 @@ def fold(ux, uy, uphi, ab):
     m = ux + uy + np.abs(uphi)
     M = ux + uy + np.abs(uphi) * np.maximum(ab, 1.0) ** (MAGNITUDE_EXPONENT - SPIN_EXPONENT)
     s = 1.0 - (CREEP_SCALE / (M + CREEP_SCALE)) ** (1.0 / S_POWER)
+    sk, w = CS[S_SPLIT], 0.1  # the warp about the split: a bump less its chords
+    bump = lambda x: x / (1.0 + (x / w) ** 2)  # noqa: E731
+    chord = np.where(s < sk, bump(-sk) * (sk - s) / sk, bump(1.0 - sk) * (s - sk) / (1.0 - sk))
+    s = s + S_WARP * (bump(s - sk) - chord)
     return (s, uy / (ux + uy), uphi / m, sx, sx * sy)
 
 
@@ -141,6 +153,7 @@ def root_attrs():
         "creep_magnitude_exponent": MAGNITUDE_EXPONENT,
         "creep_s_power": S_POWER,
         "creep_s_split": S_SPLIT,
+        "creep_s_warp": S_WARP,
         "pose_shear": 0.0,
     }
 
@@ -157,7 +170,7 @@ def write_synthetic(path, fmt_name="zarr", finalize=True, pose_override=None, cr
     pose_override = pose_override or {}
     attrs = {**root_attrs(), "pose_shear": shear}
     if creep is not None and creep[1].size < 6:  # too few s nodes for a split
-        attrs["creep_s_split"] = 0
+        attrs["creep_s_split"] = attrs["creep_s_warp"] = 0
     w = TableWriter.create(path, fmt=fmt_name, attrs=attrs)
     T, R, Y = np.meshgrid(TY, ROLL, YAW, indexing="ij")
     dims = fmt.POSE_DIMS

@@ -151,7 +151,7 @@ def signed_log_uniform(rng: np.random.Generator, lo: float, hi: float, n: int) -
 
 
 def creepages_at(s: np.ndarray, t: np.ndarray, sigma: np.ndarray, ab: np.ndarray,
-                 cmap: tuple[float, float, float, float], rng: np.random.Generator
+                 cmap: tuple[float, ...], rng: np.random.Generator
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reduced creepages at creep-table coordinates (s, t, sigma) and ellipse ratios ``ab``
     (the runtime's own inverse map, `lookup.similarity.creep_from_coordinates`, creep map

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from lookup import Table
-from lookup.similarity import creep_coordinates
+from lookup.similarity import creep_coordinates, split_warp
 from tablegen.check.sampling import (
     CREEP_RANGE,
     LOAD_RANGE,
@@ -172,7 +172,9 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
     Random samples: a/b log-uniform over the table's range; the table's magnitude axis s
     (`lookup.similarity`) uniform on (0, 1) (no slip to full sliding), the lateral share t
     uniform on (0, 1), the spin share sigma uniform on (-1, 1), random signs (every octant, so the
-    symmetries are checked too). A FASTSIM table is also compared with the exact theory (at the
+    symmetries are checked too). The s samples are uniform on the magnitude axis before the
+    table's warp about its split (`lookup.similarity.split_warp`): the same distribution for a
+    table with and without it. A FASTSIM table is also compared with the exact theory (at the
     table's nu, the exact solver's default grid) on the first ``exact_samples`` samples:
     ``summary["vs_exact"]`` (:func:`vs_exact`; None for an exact table).
     """
@@ -182,9 +184,10 @@ def check_creep(table: Table, model: DirectModel, rng: np.random.Generator, n: i
         ux, uy, uphi, _ = node_creepages(table, rng, np.exp(lab))
     else:
         lab = rng.uniform(table.log_ab[0], table.log_ab[-1], n)
-        ux, uy, uphi = creepages_at(rng.uniform(0.0, 1.0, n), rng.uniform(0.0, 1.0, n),
-                                    rng.uniform(-1.0, 1.0, n), np.exp(lab), table.creep_map,
-                                    rng)
+        _, _, _, _, sk, beta = table.creep_map  # s uniform before the table's warp
+        s = np.array([split_warp(v, sk, beta) for v in rng.uniform(0.0, 1.0, n)])
+        ux, uy, uphi = creepages_at(s, rng.uniform(0.0, 1.0, n), rng.uniform(-1.0, 1.0, n),
+                                    np.exp(lab), table.creep_map, rng)
     ab = np.exp(lab)
     got = table.creep(ab, ux, uy, uphi, outside="clamp")
     with Progress(n, "check creep", "samples", progress) as bar:

@@ -81,7 +81,8 @@ def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
 _CREEP_SETTINGS = (("creep-ab-min", "ab_min"), ("creep-ab-max", "ab_max"),
                    ("creep-scale", "scale"), ("creep-spin-exponent", "spin_exponent"),
                    ("creep-magnitude-exponent", "magnitude_exponent"),
-                   ("creep-s-power", "s_power"), ("creep-s-split", "s_split"))
+                   ("creep-s-power", "s_power"), ("creep-s-split", "s_split"),
+                   ("creep-s-warp", "s_warp"))
 _CONFIG_SETTINGS = (("fastsim-scheme", "scheme"), ("fastsim-bound", "bound"),
                     ("wheelset-y-step", "wheelset_y_step"))
 """--config settings without an option: (key, field of CreepGrid / BuildConfig)"""

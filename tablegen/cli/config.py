@@ -58,13 +58,16 @@ FILE_KEYS: dict[str, tuple[type, str, str]] = {
     "creep-s-power": (float, "", "p of the creep table's magnitude axis (4/3; exact: 1)"),
     "creep-s-split": (float, "", "s at which the creep table splits its s axis (0.4, FASTSIM's "
                                  "spin kink; 0: none, exact)"),
+    "creep-s-warp": (float, "", "strength of the creep table's s warp about its split (2: "
+                                "nodes 3 times denser there; 0: none, exact)"),
     "fastsim-scheme": (str, "", "FASTSIM's scheme: midpoint or kalker"),
     "fastsim-bound": (str, "", "FASTSIM's traction bound: parabolic or elliptic"),
     "wheelset-y-step": (float, "mm", "spacing of the wheelset functions' lateral shifts"),
 }
 
 _GRID_KEYS = ("ty", "roll", "yaw", "creep-grid", "creep-ab-min", "creep-ab-max", "creep-scale",
-              "creep-spin-exponent", "creep-magnitude-exponent", "creep-s-power", "creep-s-split")
+              "creep-spin-exponent", "creep-magnitude-exponent", "creep-s-power", "creep-s-split",
+              "creep-s-warp")
 """Keys a --quick given on the command line replaces."""
 
 _SCALE = {"mm": MM, "mrad": MRAD, "GPa": GPA, "": 1.0}
@@ -179,7 +182,7 @@ class ConfigCommand(click.Command):
 
 def _check_settings(path: Path, s: dict[str, Any]) -> None:
     """Range checks of the `FILE_KEYS` settings (the dataclasses check them again in SI)."""
-    from lookup.format import S_POWER_MAX, SPIN_EXPONENT_RANGE
+    from lookup.format import S_POWER_MAX, S_WARP_MAX, SPIN_EXPONENT_RANGE
     from tablegen.mechanics.fastsim import Bound, Scheme
 
     q_lo, q_hi = SPIN_EXPONENT_RANGE
@@ -195,6 +198,7 @@ def _check_settings(path: Path, s: dict[str, Any]) -> None:
              "creep-s-power": (lambda v: 1 <= v <= S_POWER_MAX,
                                f"a number in [1, {S_POWER_MAX:g}]"),
              "creep-s-split": (lambda v: 0 <= v < 1, "an s in [0, 1)"),
+             "creep-s-warp": (lambda v: 0 <= v <= S_WARP_MAX, f"a number in [0, {S_WARP_MAX:g}]"),
              "fastsim-scheme": (lambda v: v in get_args(Scheme), " or ".join(get_args(Scheme))),
              "fastsim-bound": (lambda v: v in get_args(Bound), " or ".join(get_args(Bound))),
              "wheelset-y-step": (lambda v: 0 < v <= 1, "a spacing in mm (0 .. 1)"),
@@ -320,6 +324,7 @@ def config_toml(description: Mapping[str, Any], title: str = "") -> str:
              ("creep-magnitude-exponent", creep["magnitude_exponent"], dc.magnitude_exponent, 1.0),
              ("creep-s-power", creep["s_power"], dc.s_power, 1.0),
              ("creep-s-split", creep["s_split"], dc.s_split, 1.0),
+             ("creep-s-warp", creep["s_warp"], dc.s_warp, 1.0),
              ("wheelset-y-step", grids["wheelset_y_step"], dcfg["wheelset_y_step"].default, MM))
     for key, value, default, scale in extra:
         if float(value) != default:

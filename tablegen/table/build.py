@@ -152,9 +152,9 @@ class BuildSummary:
 
 
 def creep_task(log_ab: float, s: np.ndarray, t: np.ndarray, sigma: np.ndarray,
-               cmap: tuple[float, float, float, float], model: CreepModel) -> np.ndarray:
+               cmap: tuple[float, ...], model: CreepModel) -> np.ndarray:
     """The normalised forces of ``model`` on the (s, t, sigma) block at one ellipse ratio
-    (creep map ``cmap`` = (c, q, qm, p): `lookup.similarity`):
+    (creep map ``cmap`` = (c, q, qm, p, sk, beta): `lookup.similarity`):
     (ns, nt, nsigma, 3). The exact solver runs on one thread (the tasks run in parallel)."""
     gs, gt, gg = np.meshgrid(s, t, sigma, indexing="ij")
     ab = float(np.exp(log_ab))
@@ -265,7 +265,7 @@ class _Runner:
 
 
 def warm_task(wheel: Profile, rail: Profile, placement: Placement, material: Material,
-              model: CreepModel | None, cmap: tuple[float, float, float, float]) -> None:
+              model: CreepModel | None, cmap: tuple[float, ...]) -> None:
     """Compile (or load from numba's cache) the kernels of the pose tasks and, with a
     ``model``, of the creep tasks (creep map ``cmap``):
     one pose at ty = 0 and one creep node at the middle of (s, t, sigma) at a/b = 1, results
@@ -640,6 +640,7 @@ def _assemble(config: BuildConfig, out: Path, fmt_name: str, work: Path, attrs: 
                                   fmt.CREEP_QM_ATTR: config.creep.magnitude_exponent,
                                   fmt.CREEP_SPOW_ATTR: config.creep.s_power,
                                   fmt.CREEP_SPLIT_ATTR: config.creep.split_node,
+                                  fmt.CREEP_WARP_ATTR: config.creep.s_warp,
                                   fmt.POSE_SHEAR_ATTR: shear})
     chunks = (min(nty, 64), min(nr, 4), min(nw, 4), nslots)
     for name, values in {**axes, "slot": np.arange(nslots)}.items():

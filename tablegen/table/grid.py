@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lookup.format import S_POWER_MAX, SPIN_EXPONENT_RANGE
+from lookup.format import S_POWER_MAX, S_WARP_MAX, SPIN_EXPONENT_RANGE, warp_ok
 from tablegen.errors import TablegenError
 from tablegen.units import MM, MRAD
 
@@ -178,10 +178,12 @@ class CreepGrid:
     ``scale`` is c of the magnitude axis s = 1 - (c/(M + c))^(1/p), ``s_power`` its p,
     ``spin_exponent`` q of the spin weight (a/b)^q above a/b = 1, ``magnitude_exponent`` qm of
     the magnitude's (None: q); ``s_split`` the s value at which the creep block splits its s
-    axis (0: none; none either below 5 s nodes), held at the nearest node. The defaults are
-    FASTSIM's: qm = 1 puts FASTSIM's pure-spin kink at M = `FASTSIM_SPIN_KINK` for every
-    a/b >= 1, and ``scale`` 0 stands for the c that puts it at the split node
-    (`fastsim_scale`; 2.732 at s = 0.4).
+    axis (0: none; none either below 5 s nodes), held at the nearest node, and ``s_warp`` the
+    strength of the s axis's warp about it (`lookup.similarity.split_warp`; 0 without a
+    split). The defaults are FASTSIM's: qm = 1 puts FASTSIM's pure-spin kink at M =
+    `FASTSIM_SPIN_KINK` for every a/b >= 1, ``scale`` 0 stands for the c that puts it at the
+    split node (`fastsim_scale`; 2.732 at s = 0.4), and the warp 2 makes the nodes three times
+    denser there, where the curves bend sharply just below the kink at a/b = 3 to 10.
     """
 
     ab_min: float = 1.0 / 30.0
@@ -195,6 +197,7 @@ class CreepGrid:
     magnitude_exponent: float | None = 1.0
     s_power: float = 4.0 / 3.0
     s_split: float = 0.4
+    s_warp: float = 2.0
 
     def __post_init__(self) -> None:
         if not (0 < self.ab_min < self.ab_max):
@@ -208,6 +211,8 @@ class CreepGrid:
             raise GridError(f"creep grid: s_split must be in [0, 1), got {self.s_split}")
         if self.s_split > 0 and self.n_s < 5:  # no room for two parts of 3 nodes: no split
             object.__setattr__(self, "s_split", 0.0)
+        if self.s_split == 0.0:  # the warp is about the split
+            object.__setattr__(self, "s_warp", 0.0)
         if self.scale == 0.0:  # the default: FASTSIM's kink at the split node
             object.__setattr__(self, "scale", fastsim_scale(
                 self.split_node / (self.n_s - 1) if self.n_s > 1 else 0.0, self.s_power))
@@ -227,6 +232,10 @@ class CreepGrid:
         if self.s_split > 0 and not 2 <= j <= self.n_s - 3:
             raise GridError(f"creep grid: the s split {self.s_split:g} falls at node {j} of "
                             f"{self.n_s}: each part needs 3 nodes")
+        if not warp_ok(self.split_s, float(self.s_warp)):
+            raise GridError(f"creep grid: s_warp {self.s_warp!r} about the split at s = "
+                            f"{self.split_s:g} is not a monotone coordinate (at most "
+                            f"{S_WARP_MAX:g}, less for a split near 0 or 1)")
 
     @property
     def split_node(self) -> int:
@@ -234,10 +243,15 @@ class CreepGrid:
         return int(round(self.s_split * (self.n_s - 1))) if self.s_split > 0 else 0
 
     @property
-    def creep_map(self) -> tuple[float, float, float, float]:
-        """(c, q, qm, p): the creep map of `lookup.similarity.creep_coordinates`."""
+    def split_s(self) -> float:
+        """The s value of the split node (0: none)."""
+        return self.split_node / (self.n_s - 1) if self.split_node else 0.0
+
+    @property
+    def creep_map(self) -> tuple[float, float, float, float, float, float]:
+        """(c, q, qm, p, sk, beta): the creep map of `lookup.similarity.creep_coordinates`."""
         return (float(self.scale), float(self.spin_exponent), float(self.magnitude_exponent),
-                float(self.s_power))
+                float(self.s_power), self.split_s, float(self.s_warp))
 
     def axes(self) -> dict[str, np.ndarray]:
         """The four axes: ``log_ab``, ``s``, ``t`` (0..1) and ``sigma`` (−1..1)."""
@@ -271,9 +285,11 @@ QUICK_POSE = PoseGrid(
     shear=DEFAULT_SHEAR,
 )
 DEFAULT_CREEP = CreepGrid()
-QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9)
+QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9, s_warp=0.0)
+"""The creep grid of ``--quick`` tables: without the s warp, which on 9 s nodes moved the first
+nodes apart (s = 0.18 for the warped 0.125) and made pure xi err 3.6 % of mu N instead of 0.7."""
 EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21, scale=3.0, spin_exponent=0.5,
-                        magnitude_exponent=0.5, s_power=1.0, s_split=0.0)
+                        magnitude_exponent=0.5, s_power=1.0, s_split=0.0, s_warp=0.0)
 """The exact theory's grid and map: that of the shipped exact creep table, built before the
 s split existed (`lookup.similarity`)."""
 """Default creep grid of an exact-theory table: the grid of the shipped exact creep table

@@ -56,13 +56,14 @@ def _stored_key(text: str) -> str:
     """A shipped file's key in today's form: files written before the spin exponent existed
     (`CreepGrid.spin_exponent`) hold sqrt(a/b) weights, spin_exponent 0.5; before the creep
     map's magnitude exponent, s power and split, the magnitude weighted as the spin share
-    (magnitude_exponent = spin_exponent), s = M/(M + c) (s_power 1) and no split."""
+    (magnitude_exponent = spin_exponent), s = M/(M + c) (s_power 1) and no split (nor warp)."""
     key = json.loads(text)
     grid = key["grid"]
     grid.setdefault("spin_exponent", 0.5)
     grid.setdefault("magnitude_exponent", grid["spin_exponent"])
     grid.setdefault("s_power", 1.0)
     grid.setdefault("s_split", 0.0)
+    grid.setdefault("s_warp", 0.0)
     return json.dumps(key, sort_keys=True)
 
 
