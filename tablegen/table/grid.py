@@ -162,12 +162,24 @@ of Fy jumps there, by 0.19 at a/b = 10 and 0.35 at 30 (the direct FASTSIM 512 x 
 change of 0.01 at a tenth of M lateral)."""
 
 
-def fastsim_scale(s_split: float, s_power: float) -> float:
-    """The scale c that puts `FASTSIM_SPIN_KINK` at s = ``s_split`` on the axis of power
+EXACT_SPIN_TURN = 2.72
+"""The magnitude M = (a/b) uphi (qm = 1) at which the exact theory's pure-spin curve turns for
+slender ellipses: the peak of |Fy| at (a/b) uphi = 2.73 at a/b = 10, 2.69-2.72 at 30 (2.60 at
+3, 2.38 at 1; the default 40 x 40 solver, steps of 0.01, measured 2026-12-18), where the slope
+goes from -0.35 to +0.07 within 0.05 at a/b = 10."""
+
+
+def kink_scale(kink: float, s_split: float, s_power: float) -> float:
+    """The scale c that puts the magnitude ``kink`` at s = ``s_split`` on the axis of power
     ``s_power`` (`lookup.similarity.magnitude_axis`); 3 (the scale before the split) for 0."""
     if s_split <= 0:
         return 3.0
-    return FASTSIM_SPIN_KINK / float(np.expm1(-s_power * np.log1p(-s_split)))
+    return kink / float(np.expm1(-s_power * np.log1p(-s_split)))
+
+
+def fastsim_scale(s_split: float, s_power: float) -> float:
+    """`kink_scale` of `FASTSIM_SPIN_KINK`: 2.732 at s = 0.4, p = 4/3."""
+    return kink_scale(FASTSIM_SPIN_KINK, s_split, s_power)
 
 
 @dataclass(frozen=True)
@@ -288,11 +300,12 @@ DEFAULT_CREEP = CreepGrid()
 QUICK_CREEP = CreepGrid(n_ab=5, n_s=9, n_t=5, n_sigma=9, s_warp=0.0)
 """The creep grid of ``--quick`` tables: without the s warp, which on 9 s nodes moved the first
 nodes apart (s = 0.18 for the warped 0.125) and made pure xi err 3.6 % of mu N instead of 0.7."""
-EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21, scale=3.0, spin_exponent=0.5,
-                        magnitude_exponent=0.5, s_power=1.0, s_split=0.0, s_warp=0.0)
-"""The exact theory's grid and map: that of the shipped exact creep table, built before the
-s split existed (`lookup.similarity`)."""
+EXACT_CREEP = CreepGrid(n_ab=31, n_s=21, n_t=11, n_sigma=21,
+                        scale=kink_scale(EXACT_SPIN_TURN, 0.4, 4.0 / 3.0), spin_exponent=0.5,
+                        magnitude_exponent=1.0, s_power=4.0 / 3.0, s_split=0.4, s_warp=0.0)
 """Default creep grid of an exact-theory table: the grid of the shipped exact creep table
 (`tablegen.table.shipped_creep`), half the FASTSIM default's nodes along s, t and sigma (an
-exact creep point costs about 36 ms and core, 5000 times a FASTSIM one), and its spin weight
-sqrt(a/b) on both sides of a/b = 1 (the shipped table was computed before the exponent)."""
+exact creep point costs about 36 ms and core, 5000 times a FASTSIM one). Its map is FASTSIM's
+(the magnitude weighted by a/b above 1, s power 4/3, the s axis split at s = 0.4) with the
+exact theory's spin turn `EXACT_SPIN_TURN` at the split (c = 2.787), the spin share's weight
+sqrt(a/b) on both sides of a/b = 1, and no warp (the shipped table was computed before it)."""

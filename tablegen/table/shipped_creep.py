@@ -37,7 +37,7 @@ the default ranges): the default creep grid of exact builds."""
 
 SHIPPED: dict[str, str] = {
     "exact_creep_nu0.28.npz":
-        "f7a0c2da462e6adb925e7bd4d16793a193f501ec732ff8b4e117da846c2eb8f1",
+        "db010acba2133da52f08392030cf0746c81657a38973f59b0587f2a7da6e7f88",
 }
 """Shipped file name -> sha256 of its float64 values (`lookup.format.array_sha256`)."""
 
@@ -101,7 +101,8 @@ def write_shipped(table: Path, out: Path) -> str:
     if attrs.get("creep_model") != "exact":
         raise ShippedCreepError(f"{table}: not an exact-theory table (creep_model "
                          f"{attrs.get('creep_model')!r})")
-    grid = CreepGrid(**attrs["grids"]["creep"])
+    grid = CreepGrid(**json.loads(_stored_key(json.dumps({"grid": attrs["grids"]["creep"]})))[
+        "grid"])  # a table's grid in today's form (the fields it predates at their old values)
     key = shipped_key(grid, attrs["material"]["nu"], attrs["exact"]["nx"], attrs["exact"]["ny"])
     F = np.ascontiguousarray(root["creep/F"][...], dtype=np.float64)
     np.savez_compressed(out, F=F, key=np.array(key))
