@@ -59,10 +59,11 @@ none) and the strength ``beta`` of its warp there (0: none).
   table's nodes, 41 s nodes: the pure-spin sweep's largest error 0.46 -> 0.15 % of mu N at
   a/b = 3.1, 0.35 -> 0.15 % at 9.7; 3000 random (s, t, sigma) at 10 a/b nodes: max 1.06 ->
   0.68 %, p99 0.233 -> 0.232 %).
-- Exact tables: q = qm = 0.5, p = 1, c = 3, no split: the map of the shipped exact creep
-  table, built before this one (the exact theory's pure-spin curve turns as sharply, its
-  peak at (a/b) uphi = 2.6-2.73 for a/b 3-30, measured 2026-12-18: a split there is issue
-  19's next step).
+- Exact tables: q = 0.5, qm = 1, p = 4/3, the split at s = 0.4 with c = 2.787, no warp
+  (`tablegen.table.grid.EXACT_CREEP`): the exact theory's pure-spin curve turns as sharply as
+  FASTSIM's, its peak of |Fy| at (a/b) uphi = 2.6-2.73 for a/b 3-30, so c puts M = 2.72 on the
+  split node (the shipped exact creep table of 2026-12-25; the one before had q = qm = 0.5,
+  p = 1, c = 3, no split).
 
 Weighting the spin by sqrt(a/b) balances its two traction terms (``-uphi Y`` along x, ``(a/b)
 uphi X`` along y) for slender ellipses (measured: the interpolation error at a/b = 10-30 drops

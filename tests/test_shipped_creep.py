@@ -116,3 +116,11 @@ def test_exact_builds_default_to_the_shipped_grid():
 
     assert '"31x21x11x21"' in grid("--creep-model", "exact")
     assert '"31x41x21x41"' in grid()
+    # the counts given (the shipped file's command) keep the exact map: c puts the exact
+    # theory's spin turn at the split node, not FASTSIM's kink (a FASTSIM c was computed here)
+    res = CliRunner().invoke(main, ["build", "S1002", "UIC60", "--creep-model", "exact",
+                                    "--creep-grid", "31x21x11x21", "--print-config"])
+    assert res.exit_code == 0 and "creep-scale" not in res.output, res.output
+    res = CliRunner().invoke(main, ["build", "S1002", "UIC60", "--creep-grid", "31x41x21x41",
+                                    "--print-config"])
+    assert res.exit_code == 0 and "creep-scale" not in res.output, res.output

@@ -14,12 +14,15 @@ from tablegen.table.grid import (
     DEFAULT_CREEP,
     DEFAULT_POSE,
     EXACT_CREEP,
+    EXACT_SPIN_TURN,
+    FASTSIM_SPIN_KINK,
     QUICK_CREEP,
     QUICK_POSE,
     CreepGrid,
     GridError,
     PoseGrid,
     parse_range,
+    with_kink_scale,
 )
 from tablegen.units import GPA, MM, MRAD
 
@@ -61,10 +64,11 @@ def make_placement(inclination: str, gauge: float, flange_back: float, r0: float
                      inclination=parse_inclination(inclination), r0=r0 * MM)
 
 
-def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
+def parse_creep_grid(text: str, base: CreepGrid, kink: float = FASTSIM_SPIN_KINK) -> CreepGrid:
     """``N_ABxN_SxN_TxN_SIGMA`` (node counts, e.g. ``11x21x11x21``) → ``base`` with these
-    counts (its a/b range and creep map kept; with an s split, the scale that puts FASTSIM's
-    spin kink at the split node of these counts, `tablegen.table.grid.fastsim_scale`)."""
+    counts (its a/b range and creep map kept; with an s split, the scale that puts the
+    model's spin kink ``kink`` at the split node of these counts,
+    `tablegen.table.grid.with_kink_scale`)."""
     parts = text.lower().split("x")
     try:
         n_ab, n_s, n_t, n_sigma = (int(p) for p in parts)
@@ -72,8 +76,8 @@ def parse_creep_grid(text: str, base: CreepGrid) -> CreepGrid:
         raise GridError(f"--creep-grid: expected N_ABxN_SxN_TxN_SIGMA node counts, e.g. "
                         f"11x21x11x21, got {text!r}") from None
     try:
-        return dataclasses.replace(base, n_ab=n_ab, n_s=n_s, n_t=n_t, n_sigma=n_sigma,
-                                   scale=0.0 if base.s_split > 0 else base.scale)
+        grid = dataclasses.replace(base, n_ab=n_ab, n_s=n_s, n_t=n_t, n_sigma=n_sigma)
+        return with_kink_scale(grid, kink) if grid.s_split > 0 else grid
     except GridError as exc:
         raise GridError(f"--creep-grid {text!r}: {exc}") from None
 
@@ -218,12 +222,13 @@ def build_command(ctx, wheel, rail, config_file, print_config, out, fmt_name, ty
                                "and rail in a --config file")
     settings = file_settings(ctx)  # --config's settings that have no option (SI)
     creep = QUICK_CREEP if quick else EXACT_CREEP if creep_model == "exact" else DEFAULT_CREEP
+    kink = EXACT_SPIN_TURN if creep_model == "exact" else FASTSIM_SPIN_KINK
     if creep_grid:
-        creep = parse_creep_grid(creep_grid, creep)
+        creep = parse_creep_grid(creep_grid, creep, kink)
     fields = {f: settings[k] for k, f in _CREEP_SETTINGS if k in settings}
-    if {"s_split", "s_power"} & fields.keys() and "scale" not in fields:
-        fields["scale"] = 0.0  # the scale that puts FASTSIM's spin kink at the split node
     creep = dataclasses.replace(creep, **fields)
+    if {"s_split", "s_power"} & fields.keys() and "scale" not in fields:
+        creep = with_kink_scale(creep, kink)  # the model's spin kink at the split node
     if creep_model == "exact" and (exact_nx % 2 or exact_ny % 2):
         raise click.BadParameter(f"{exact_nx} x {exact_ny}: the exact solver halves its grid "
                                  "(extrapolation), both must be even",

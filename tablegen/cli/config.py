@@ -54,10 +54,10 @@ FILE_KEYS: dict[str, tuple[type, str, str]] = {
     "creep-spin-exponent": (float, "", "q of the creep table's spin weight (a/b)^q above a/b = 1 "
                                        "(0.75; exact: 0.5)"),
     "creep-magnitude-exponent": (float, "", "qm of the spin weight (a/b)^qm of the creep "
-                                            "table's magnitude M (1; exact: 0.5)"),
-    "creep-s-power": (float, "", "p of the creep table's magnitude axis (4/3; exact: 1)"),
+                                            "table's magnitude M (1)"),
+    "creep-s-power": (float, "", "p of the creep table's magnitude axis (4/3)"),
     "creep-s-split": (float, "", "s at which the creep table splits its s axis (0.4, FASTSIM's "
-                                 "spin kink; 0: none, exact)"),
+                                 "spin kink, the exact theory's turn in exact builds; 0: none)"),
     "creep-s-warp": (float, "", "strength of the creep table's s warp about its split (2: "
                                 "nodes 3 times denser there; 0: none, exact)"),
     "fastsim-scheme": (str, "", "FASTSIM's scheme: midpoint or kalker"),

@@ -30,6 +30,7 @@ t ∈ [0, 1], spin share sigma ∈ [−1, 1].
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -175,6 +176,12 @@ def kink_scale(kink: float, s_split: float, s_power: float) -> float:
     if s_split <= 0:
         return 3.0
     return kink / float(np.expm1(-s_power * np.log1p(-s_split)))
+
+
+def with_kink_scale(grid: CreepGrid, kink: float) -> CreepGrid:
+    """``grid`` with the scale that puts the magnitude ``kink`` (`FASTSIM_SPIN_KINK`,
+    `EXACT_SPIN_TURN`) at its split node (`kink_scale`; 3 without a split)."""
+    return dataclasses.replace(grid, scale=kink_scale(kink, grid.split_s, grid.s_power))
 
 
 def fastsim_scale(s_split: float, s_power: float) -> float:
