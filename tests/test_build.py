@@ -73,7 +73,8 @@ def test_attributes_and_completion_marker(tiny_table):
     assert len(attrs["wheel_sha256"]) == 64
     assert attrs["placement"]["gauge"] == pytest.approx(1.435)
     assert attrs["material"]["G"] == pytest.approx(2.1e11 / 2.56)
-    assert attrs["fastsim"] == {"scheme": "midpoint", "bound": "parabolic", "nx": 16, "ny": 16}
+    assert attrs["fastsim"] == {"scheme": "midpoint", "bound": "parabolic", "nx": 16, "ny": 16,
+                                "grid": "adaptive"}
     assert "rail on the wheel" in attrs["sign_convention"]
     assert attrs["units"]["pose/gap"] == "m"
     assert set(fmt.RUNTIME_ARRAYS) <= set(attrs["manifest"])
@@ -147,7 +148,7 @@ def test_node_values_equal_direct_path(tiny_table):
                                                                strict=True))
         ab = float(np.exp(lab[node[0]]))
         u = creep_from_coordinates(s, t, sigma, ab, cmap)
-        ref = fastsim_normalised(*u, ab, nx=16, ny=16)
+        ref = fastsim_normalised(*u, ab, nx=16, ny=16, grid="adaptive")
         assert np.array_equal(F[node], np.array(ref))
 
 
@@ -163,7 +164,7 @@ def test_creep_symmetry_reconstruction(tiny_table):
         u = [sg * v for sg, v in zip(signs, creep_from_coordinates(*node, ab, t.creep_map),
                                      strict=True)]
         got = t.creep(ab, *u)
-        ref = fastsim_normalised(*u, ab, nx=16, ny=16)
+        ref = fastsim_normalised(*u, ab, nx=16, ny=16, grid="adaptive")
         # at a node: the int16 rounding of the packed block (Table.creep_resolution)
         np.testing.assert_allclose([got.fx, got.fy, got.mz], ref, rtol=0,
                                    atol=t.creep_resolution.max() + 1e-6)

@@ -105,7 +105,8 @@ def test_hdf5_table_records_the_model_too(tmp_path):
 
 def test_fastsim_identity_and_cache_key_are_those_of_before():
     """A FASTSIM configuration hashes as before the creep model existed (so older tables
-    open, resume and reuse their creep caches); an exact one differs from it."""
+    open, resume and reuse their creep caches); an exact one differs from it. The FASTSIM
+    cache key holds the element grid's rule since 2026-12-25 ("elements")."""
     w, r = load("S1002"), load("UIC60")
     fast = BuildConfig(wheel=w, rail=r, pose=DEFAULT_POSE)
     d = fast.describe()
@@ -121,8 +122,8 @@ def test_fastsim_identity_and_cache_key_are_those_of_before():
     from tablegen.mechanics import fastsim
 
     h = hashlib.sha256(json.dumps({"grid": dataclasses.asdict(fast.creep), "scheme": "midpoint",
-                                   "bound": "parabolic", "nx": fast.nx, "ny": fast.ny},
-                                  sort_keys=True).encode())
+                                   "bound": "parabolic", "nx": fast.nx, "ny": fast.ny,
+                                   "elements": "adaptive"}, sort_keys=True).encode())
     for module in (fastsim, similarity):
         h.update(Path(module.__file__).read_bytes())
     assert creep_cache_path(fast, Path("x")).stem == h.hexdigest()[:16]

@@ -25,6 +25,7 @@ from lookup.similarity import (
 )
 from tablegen.mechanics.fastsim import (
     FastsimInputError,
+    element_grid,
     fastsim,
     fastsim_normalised,
     fastsim_normalised_batch,
@@ -295,6 +296,36 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
         assert creep_coordinates(math.inf, -math.inf, 0.0, 2.0, fs) == (1.0, 0.5, 0.0, 1.0, -1.0)
         assert creep_from_coordinates(1.0, 0.25, 0.5, 4.0, ex) == pytest.approx(
             (0.375 * SLIDING_MAGNITUDE, 0.125 * SLIDING_MAGNITUDE, 0.25 * SLIDING_MAGNITUDE))
+
+
+def test_element_grid_follows_the_ellipse_at_the_same_count() -> None:
+    """The adaptive grid: nx/f x ny f, f the power of 2 nearest sqrt(b/a) in [1/2, 4]."""
+    for ab, want in ((1.0, (512, 64)), (1.9, (512, 64)), (0.6, (512, 64)), (0.3, (256, 128)),
+                     (0.2, (256, 128)), (0.1, (128, 256)), (0.05, (128, 256)), (1 / 30, (128, 256)),
+                     (1e-4, (128, 256)), (3.0, (1024, 32)), (30.0, (1024, 32))):
+        assert element_grid(ab, 512, 64) == want, ab
+    assert element_grid(0.01, 2, 3) == (1, 12)  # at least one element
+
+
+def test_adaptive_grid_converges_where_the_fixed_one_does_not() -> None:
+    """A slender ellipse across the rolling direction (a/b 0.0334) near full sliding, along the
+    spin share: 64 strips across b leave FASTSIM 0.3-0.75 % of mu N off its converged value
+    (1024 x 512) and jittering; the adaptive grid of the same count (128 x 256 there) is within
+    0.1 % (0.045 % measured). At a/b = 1 both grids are the same grid, to the bit."""
+    cmap = (fastsim_scale(0.4, 4 / 3), 0.75, 1.0, 4 / 3, 0.4, 2.0)
+    ab = 0.0334
+    u = np.array([creep_from_coordinates(0.957, 0.039, g, ab, cmap)
+                  for g in np.linspace(0.0, 1.0, 21)]).T
+    ref = np.array(fastsim_normalised_batch(*u, ab, 1024, 512)[:2])
+    fixed = np.array(fastsim_normalised_batch(*u, ab, 512, 64)[:2])
+    adaptive = np.array(fastsim_normalised_batch(*u, ab, 512, 64, grid="adaptive")[:2])
+    assert np.hypot(*(fixed - ref)).max() > 3e-3
+    assert np.hypot(*(adaptive - ref)).max() < 1e-3
+    u1 = np.array([creep_from_coordinates(0.7, 0.3, g, 1.0, cmap) for g in (-0.5, 0.2)]).T
+    np.testing.assert_array_equal(fastsim_normalised_batch(*u1, 1.0, grid="adaptive"),
+                                  fastsim_normalised_batch(*u1, 1.0))
+    with pytest.raises(FastsimInputError, match="grid"):
+        fastsim_normalised(0.1, 0.0, 0.0, 1.0, grid="coarse")
 
 
 def test_split_warp_fixes_the_ends_and_the_split_and_refines_there() -> None:

@@ -88,6 +88,7 @@ _CREEP_SETTINGS = (("creep-ab-min", "ab_min"), ("creep-ab-max", "ab_max"),
                    ("creep-s-power", "s_power"), ("creep-s-split", "s_split"),
                    ("creep-s-warp", "s_warp"))
 _CONFIG_SETTINGS = (("fastsim-scheme", "scheme"), ("fastsim-bound", "bound"),
+                    ("fastsim-grid", "fastsim_grid"),
                     ("wheelset-y-step", "wheelset_y_step"))
 """--config settings without an option: (key, field of CreepGrid / BuildConfig)"""
 

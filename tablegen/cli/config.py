@@ -62,6 +62,7 @@ FILE_KEYS: dict[str, tuple[type, str, str]] = {
                                 "nodes 3 times denser there; 0: none, exact)"),
     "fastsim-scheme": (str, "", "FASTSIM's scheme: midpoint or kalker"),
     "fastsim-bound": (str, "", "FASTSIM's traction bound: parabolic or elliptic"),
+    "fastsim-grid": (str, "", "FASTSIM's elements: adaptive (nx x ny shaped by a/b) or fixed"),
     "wheelset-y-step": (float, "mm", "spacing of the wheelset functions' lateral shifts"),
 }
 
@@ -183,7 +184,7 @@ class ConfigCommand(click.Command):
 def _check_settings(path: Path, s: dict[str, Any]) -> None:
     """Range checks of the `FILE_KEYS` settings (the dataclasses check them again in SI)."""
     from lookup.format import S_POWER_MAX, S_WARP_MAX, SPIN_EXPONENT_RANGE
-    from tablegen.mechanics.fastsim import Bound, Scheme
+    from tablegen.mechanics.fastsim import Bound, Grid, Scheme
 
     q_lo, q_hi = SPIN_EXPONENT_RANGE
     rules = {"gauge-depth": (lambda v: 0 < v < 50, "a depth in mm (0 .. 50)"),
@@ -201,6 +202,7 @@ def _check_settings(path: Path, s: dict[str, Any]) -> None:
              "creep-s-warp": (lambda v: 0 <= v <= S_WARP_MAX, f"a number in [0, {S_WARP_MAX:g}]"),
              "fastsim-scheme": (lambda v: v in get_args(Scheme), " or ".join(get_args(Scheme))),
              "fastsim-bound": (lambda v: v in get_args(Bound), " or ".join(get_args(Bound))),
+             "fastsim-grid": (lambda v: v in get_args(Grid), " or ".join(get_args(Grid))),
              "wheelset-y-step": (lambda v: 0 < v <= 1, "a spacing in mm (0 .. 1)"),
              "wheel-sha256": (_is_sha, "64 hex digits"), "rail-sha256": (_is_sha, "64 hex digits")}
     for key, value in s.items():
@@ -332,6 +334,8 @@ def config_toml(description: Mapping[str, Any], title: str = "") -> str:
     for key, field in (("fastsim-scheme", "scheme"), ("fastsim-bound", "bound")):
         if fs.get(field, dcfg[field].default) != dcfg[field].default:
             rows.append((key, _string(fs[field]), ""))
+    if fs.get("grid", "fixed") != dcfg["fastsim_grid"].default:  # absent: a fixed-grid table
+        rows.append(("fastsim-grid", _string(fs.get("grid", "fixed")), ""))
     ident = identity_of_attrs({**d, "grids": {k: v for k, v in grids.items() if k != "nslots"}})
     head = [f"# {title or 'tablegen build configuration'}",
             "# `tablegen build --config FILE` builds it (options given on the command line "

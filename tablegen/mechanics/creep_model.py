@@ -20,7 +20,13 @@ from numpy.typing import ArrayLike, NDArray
 from lookup.format import CREEP_MODELS
 from tablegen.errors import TablegenError
 from tablegen.mechanics.exact import DEFAULT_N, exact, exact_normalised_batch
-from tablegen.mechanics.fastsim import TABLE_NX, TABLE_NY, fastsim, fastsim_normalised_batch
+from tablegen.mechanics.fastsim import (
+    GRIDS,
+    TABLE_NX,
+    TABLE_NY,
+    fastsim,
+    fastsim_normalised_batch,
+)
 
 __all__ = ["CREEP_MODELS", "EXACT_SECONDS_PER_POINT", "CreepModel", "CreepModelError"]
 
@@ -42,8 +48,10 @@ class CreepModelError(TablegenError, ValueError):
 @dataclass(frozen=True)
 class CreepModel:
     """A creep model and its settings: ``name`` in `CREEP_MODELS`; FASTSIM's ``scheme``,
-    ``bound``, ``nx``, ``ny``; the exact solver's grid ``exact_nx x exact_ny`` (extrapolated
-    with the halved grid) and Poisson's ratio ``nu`` (-, exact only)."""
+    ``bound``, ``nx``, ``ny`` and ``grid`` ("adaptive": `tablegen.mechanics.fastsim.element_grid`
+    of each contact's a/b; "fixed": nx x ny, the tables before 2026-12-25); the exact solver's
+    grid ``exact_nx x exact_ny`` (extrapolated with the halved grid) and Poisson's ratio ``nu``
+    (-, exact only)."""
 
     name: str = "fastsim"
     scheme: str = "midpoint"
@@ -53,11 +61,15 @@ class CreepModel:
     nu: float = 0.28
     exact_nx: int = DEFAULT_N
     exact_ny: int = DEFAULT_N
+    grid: str = "adaptive"
 
     def __post_init__(self) -> None:
         if self.name not in CREEP_MODELS:
             raise CreepModelError(f"creep model {self.name!r}: expected one of "
                                   f"{', '.join(CREEP_MODELS)}")
+        if self.grid not in GRIDS:
+            raise CreepModelError(f"FASTSIM grid {self.grid!r}: expected one of "
+                                  f"{', '.join(GRIDS)}")
         if self.name == "exact" and not all(n >= 4 and n % 2 == 0
                                             for n in (self.exact_nx, self.exact_ny)):
             raise CreepModelError("the exact solver's grid halves for its extrapolation: "
@@ -79,7 +91,7 @@ class CreepModel:
         return cls(name=str(attrs.get("creep_model", "fastsim")), scheme=str(fs["scheme"]),
                    bound=str(fs.get("bound", "parabolic")), nx=int(fs["nx"]), ny=int(fs["ny"]),
                    nu=float(attrs["material"]["nu"]), exact_nx=int(ex.get("nx", DEFAULT_N)),
-                   exact_ny=int(ex.get("ny", DEFAULT_N)))
+                   exact_ny=int(ex.get("ny", DEFAULT_N)), grid=str(fs.get("grid", "fixed")))
 
     def normalised(self, ux: ArrayLike, uy: ArrayLike, uphi: ArrayLike, a_over_b: ArrayLike,
                    threads: int | None = None
@@ -91,7 +103,7 @@ class CreepModel:
             return exact_normalised_batch(ux, uy, uphi, a_over_b, self.nu, self.exact_nx,
                                           self.exact_ny, threads=threads)
         return fastsim_normalised_batch(ux, uy, uphi, a_over_b, self.nx, self.ny, self.scheme,
-                                        self.bound)
+                                        self.bound, self.grid)
 
     def forces(self, a: NDArray[np.float64], b: NDArray[np.float64], xi: NDArray[np.float64],
                eta: NDArray[np.float64], phi: NDArray[np.float64], N: NDArray[np.float64],
@@ -109,7 +121,7 @@ class CreepModel:
                           for p in zip(*(x.ravel() for x in v), strict=True)]).reshape(-1, 3)
             return tuple(F[:, k].reshape(v[0].shape) for k in range(3))
         return fastsim(a, b, xi, eta, phi, N, mu, G, c11, c22, c23, nx=self.nx, ny=self.ny,
-                       scheme=self.scheme, bound=self.bound)
+                       scheme=self.scheme, bound=self.bound, grid=self.grid)
 
     def seconds_per_point(self) -> float:
         """Rough single-core cost of one point of `normalised` (s)."""

@@ -57,6 +57,15 @@ first order in nx for both schemes (midpoint constants 1-10x smaller than Kalker
 strips the error is of order 2.5 (ny = 64 contributes ~1e-5). Worst case over nine cases
 (pure, combined, spin up to uphi = 20, a/b = 0.2 ... 5): 128 x 32: 1.8e-3, 256 x 48: 8.8e-4,
 400 x 48: 5.5e-4, 512 x 64: 4.3e-4 -> ``TABLE_NX, TABLE_NY = 512, 64`` (<= 0.05 % of mu N).
+
+Slender ellipses across the rolling direction need more strips: spin's x traction -uphi Y
+varies across them. On 600 creep-table samples (a/b 1/30 ... 30, no slip to full sliding,
+any spin share) against 1024 x 512, 512 x 64 errs p99 0.16 %, max 0.55 % of mu N (p99 0.41 %
+at a/b < 0.2; 0.75 % at a/b 0.033 near full sliding, where its forces jitter along the spin
+share); 128 x 256 there 0.06 %. ``grid="adaptive"`` (:func:`element_grid`) trades elements per
+strip for strips by the ellipse's shape at the same count nx ny: p99 0.040 %, max 0.060 %
+(measured 2026-12-25). Tables since then use it (their ``fastsim.grid``); the functions'
+default stays the fixed grid.
 Cost after compilation: 11 us per ``fastsim_normalised`` call at 20 x 20, 0.78 ms at
 512 x 64; ``fastsim_normalised_batch`` at 512 x 64 on 2 threads: 2.7e3 contacts/s.
 """
@@ -73,8 +82,10 @@ from tablegen.errors import TablegenError
 
 __all__ = [
     "FastsimInputError",
+    "GRIDS",
     "TABLE_NX",
     "TABLE_NY",
+    "element_grid",
     "fastsim",
     "fastsim_normalised",
     "fastsim_normalised_batch",
@@ -87,6 +98,8 @@ TABLE_NY = 64
 
 Scheme = Literal["midpoint", "kalker"]
 Bound = Literal["parabolic", "elliptic"]
+Grid = Literal["fixed", "adaptive"]
+GRIDS = ("fixed", "adaptive")
 
 
 class FastsimInputError(TablegenError, ValueError):
@@ -178,10 +191,26 @@ def _sliding_direction(u: float) -> float:
 
 
 @numba.njit(cache=True)
+def element_grid(a_over_b: float, nx: int, ny: int) -> tuple[int, int]:
+    """The adaptive element grid of an ellipse (module docstring): ``(nx / f, ny f)`` with f
+    the power of 2 nearest sqrt(b/a) on a log scale, clipped to [1/2, 4] (f = 1 for a/b in
+    [1/2, 2]): of 512 x 64, a/b 0.2 gets 256 x 128, a/b 0.125 and below 128 x 256, a/b above 2
+    1024 x 32. At least one element."""
+    e = min(max(round(-0.5 * math.log2(a_over_b)), -1), 2)
+    if e >= 0:
+        return max(nx >> e, 1), ny << e
+    return nx << 1, max(ny >> 1, 1)
+
+
+@numba.njit(cache=True)
 def _point(
-    ux: float, uy: float, uphi: float, r: float, nx: int, ny: int, kalker: bool, parabolic: bool
+    ux: float, uy: float, uphi: float, r: float, nx: int, ny: int, kalker: bool, parabolic: bool,
+    adaptive: bool = False,
 ) -> tuple[float, float, float]:
-    """One contact; infinite creepages give the full-sliding limit (module docstring)."""
+    """One contact; infinite creepages give the full-sliding limit (module docstring);
+    ``adaptive``: on `element_grid` (r, nx, ny)."""
+    if adaptive:
+        nx, ny = element_grid(r, nx, ny)
     if math.isinf(ux) or math.isinf(uy) or math.isinf(uphi):
         return _kernel(
             _sliding_direction(ux),
@@ -207,16 +236,20 @@ def _batch(
     ny: int,
     kalker: bool,
     parabolic: bool,
+    adaptive: bool,
     out: NDArray[np.float64],
 ) -> None:
     for i in numba.prange(ux.size):
-        fx, fy, mz = _point(ux[i], uy[i], uphi[i], r[i], nx, ny, kalker, parabolic)
+        fx, fy, mz = _point(ux[i], uy[i], uphi[i], r[i], nx, ny, kalker, parabolic, adaptive)
         out[i, 0] = fx
         out[i, 1] = fy
         out[i, 2] = mz
 
 
-def _options(nx: int, ny: int, scheme: str, bound: str) -> tuple[int, int, bool, bool]:
+def _options(nx: int, ny: int, scheme: str, bound: str,
+             grid: str = "fixed") -> tuple[int, int, bool, bool]:
+    if grid not in GRIDS:
+        raise FastsimInputError(f"grid must be 'fixed' or 'adaptive'; got {grid!r}")
     if scheme not in ("midpoint", "kalker"):
         raise FastsimInputError(f"scheme must be 'midpoint' or 'kalker'; got {scheme!r}")
     if bound not in ("parabolic", "elliptic"):
@@ -264,21 +297,23 @@ def fastsim_normalised_batch(
     ny: int = TABLE_NY,
     scheme: Scheme = "midpoint",
     bound: Bound = "parabolic",
+    grid: Grid = "fixed",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Normalised FASTSIM for many contacts, in parallel (numba ``prange``).
 
     ``ux, uy, uphi`` reduced creepages (-, :func:`lookup.similarity.reduced_creepages`; may be
     ``+-inf``), ``a_over_b`` (-, > 0); arrays broadcast. Returns three arrays of the
-    broadcast shape: ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))``.
+    broadcast shape: ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))``. ``grid``: "fixed" (nx x
+    ny) or "adaptive" (:func:`element_grid` of each contact's a/b).
     """
-    nx, ny, kalker, parabolic = _options(nx, ny, scheme, bound)
+    nx, ny, kalker, parabolic = _options(nx, ny, scheme, bound, grid)
     arrs = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (ux, uy, uphi, a_over_b)))
     shape = arrs[0].shape
     ux, uy, uphi, r = (np.ascontiguousarray(v).ravel() for v in arrs)
     _no_nan(ux=ux, uy=uy, uphi=uphi)
     _positive(a_over_b=r)
     out = np.empty((ux.size, 3))
-    _batch(ux, uy, uphi, r, nx, ny, kalker, parabolic, out)
+    _batch(ux, uy, uphi, r, nx, ny, kalker, parabolic, grid == "adaptive", out)
     return out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape)
 
 
@@ -291,20 +326,21 @@ def fastsim_normalised(
     ny: int = TABLE_NY,
     scheme: Scheme = "midpoint",
     bound: Bound = "parabolic",
+    grid: Grid = "fixed",
 ) -> tuple[float, float, float]:
     """Normalised FASTSIM for one contact: ``(Fx/(mu N), Fy/(mu N), Mz/(mu N sqrt(ab)))``.
 
     ``ux, uy, uphi``: reduced creepages (-, may be ``+-inf``: full sliding, module docstring);
-    ``a_over_b`` (-): semi-axis ratio.
+    ``a_over_b`` (-): semi-axis ratio; ``grid`` as :func:`fastsim_normalised_batch`.
     """
-    nx, ny, kalker, parabolic = _options(nx, ny, scheme, bound)
+    nx, ny, kalker, parabolic = _options(nx, ny, scheme, bound, grid)
     ux, uy, uphi, r = float(ux), float(uy), float(uphi), float(a_over_b)
     for name, v in (("ux", ux), ("uy", uy), ("uphi", uphi)):
         if math.isnan(v):
             raise FastsimInputError(f"{name} is NaN")
     if not (math.isfinite(r) and r > 0.0):
         raise FastsimInputError(f"a_over_b must be finite and > 0; got a_over_b = {r!r}")
-    return _point(ux, uy, uphi, r, nx, ny, kalker, parabolic)
+    return _point(ux, uy, uphi, r, nx, ny, kalker, parabolic, grid == "adaptive")
 
 
 def fastsim(
@@ -323,12 +359,14 @@ def fastsim(
     ny: int = TABLE_NY,
     scheme: Scheme = "midpoint",
     bound: Bound = "parabolic",
+    grid: Grid = "fixed",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """FASTSIM creep forces ``(Fx, Fy, Mz)`` (N, N, N m) of the rail on the wheel.
 
     ``a, b``: Hertz semi-axes (m; a along the rolling direction); ``xi, eta`` creepages (-),
     ``phi`` spin creepage (1/m); ``N`` normal load (N), ``mu`` friction coefficient (-),
     ``G`` shear modulus (Pa), ``c11, c22, c23`` Kalker's coefficients (-). Arrays broadcast.
+    ``grid`` as :func:`fastsim_normalised_batch`.
     """
     arrs = np.broadcast_arrays(
         *(np.asarray(v, dtype=np.float64) for v in (a, b, xi, eta, phi, N, mu, G, c11, c22, c23))
@@ -340,7 +378,7 @@ def fastsim(
     for i in range(a.size):  # the runtime's map
         u[:, i] = hertz_reduced_creepages(a[i], b[i], N[i], mu[i], G[i], c11[i], c22[i],
                                           c23[i], xi[i], eta[i], phi[i])
-    fx, fy, mz = fastsim_normalised_batch(u[0], u[1], u[2], a / b, nx, ny, scheme, bound)
+    fx, fy, mz = fastsim_normalised_batch(u[0], u[1], u[2], a / b, nx, ny, scheme, bound, grid)
     mun = mu * N
     shape = arrs[0].shape
     return (

@@ -67,7 +67,8 @@ SIGN_CONVENTION = (
 @dataclass(frozen=True)
 class BuildConfig:
     """Everything a table depends on. SI units. ``creep_model`` fills the creep table
-    (`tablegen.mechanics.creep_model`): "fastsim" (``scheme``, ``bound``, ``nx``, ``ny``) or
+    (`tablegen.mechanics.creep_model`): "fastsim" (``scheme``, ``bound``, ``nx``, ``ny``,
+    ``fastsim_grid``: "adaptive" or "fixed", `tablegen.mechanics.fastsim.element_grid`) or
     "exact" (Kalker's exact theory on ``exact_nx x exact_ny`` elements at ``material.nu``)."""
 
     wheel: Profile
@@ -85,6 +86,7 @@ class BuildConfig:
     creep_model: str = "fastsim"
     exact_nx: int = DEFAULT_N
     exact_ny: int = DEFAULT_N
+    fastsim_grid: str = "adaptive"
 
     def __post_init__(self) -> None:
         self.creep_theory()  # refuses an unknown model or an exact grid it cannot solve
@@ -92,7 +94,7 @@ class BuildConfig:
     def creep_theory(self) -> CreepModel:
         """The model and settings that compute the creep table's nodes."""
         return CreepModel(self.creep_model, self.scheme, self.bound, self.nx, self.ny,
-                          self.material.nu, self.exact_nx, self.exact_ny)
+                          self.material.nu, self.exact_nx, self.exact_ny, self.fastsim_grid)
 
     def describe(self) -> dict:
         """JSON-able description (also the identity a resumed build must match): the root
@@ -113,7 +115,8 @@ class BuildConfig:
                 "creep": asdict(self.creep),
                 "wheelset_y_step": self.wheelset_y_step,
             },
-            "fastsim": {"scheme": self.scheme, "bound": self.bound, "nx": self.nx, "ny": self.ny},
+            "fastsim": {"scheme": self.scheme, "bound": self.bound, "nx": self.nx, "ny": self.ny,
+                        "grid": self.fastsim_grid},
             "max_contacts": self.max_contacts,
             "creep_model": self.creep_model,
             **({"exact": exact} if exact else {}),
@@ -458,7 +461,7 @@ def creep_cache_path(config: BuildConfig, folder: Path) -> Path:
         sources.append(Path(kalker.__file__).parents[1] / "data" / "kalker_cij.csv")
     else:  # the key of every FASTSIM cache before the exact model: they stay valid
         key = {"grid": asdict(config.creep), "scheme": config.scheme, "bound": config.bound,
-               "nx": config.nx, "ny": config.ny}
+               "nx": config.nx, "ny": config.ny, "elements": config.fastsim_grid}
         sources = [Path(m.__file__) for m in (fastsim, similarity)]
     h = hashlib.sha256(json.dumps(key, sort_keys=True).encode())
     for path in sources:
