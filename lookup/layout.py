@@ -59,8 +59,14 @@ import math
 import numba
 import numpy as np
 
-from lookup.format import FORCES_NFIELD, KALKER_ARRAYS, POSE_FIELD_INDEX, pose_box
-from lookup.similarity import warp_ok
+from lookup.format import (
+    FORCES_NFIELD,
+    KALKER_ARRAYS,
+    POSE_FIELD_INDEX,
+    S_WARP_MAX,
+    pose_box,
+    warp_ok,
+)
 
 NFIELD = len(POSE_FIELD_INDEX)
 P_GAP = POSE_FIELD_INDEX["gap"]
@@ -545,7 +551,7 @@ def creep_spans_ok(pk):
             & ((split == 0.0) | ((split >= 2.0) & (split <= ns - 3.0)
                                  & (split == math.floor(split))))
             & (pk[H_SPOW] >= 1.0) & (pk[H_SPOW] < lim) & (abs(pk[H_QM]) < lim)
-            & warp_ok(split / max(ns - 1.0, 1.0) if split > 0.0 else 0.0, pk[H_SWARP])
+            & (pk[H_SWARP] >= 0.0) & (pk[H_SWARP] <= S_WARP_MAX)  # monotone: `pack` checks
             & (ns < lim) & (nt < lim) & (nsig < lim)
             & _span(pk, H_LOG_AB, nab, length) & _span(pk, H_S, ns, length)
             & _span(pk, H_T, nt, length) & _span(pk, H_SIGMA, nsig, length)

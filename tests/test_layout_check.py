@@ -85,7 +85,7 @@ def _crafted(pk):
              ("1/step negative", layout.H_INVH_S, -1.0, layout.LAYOUT_CREEP),
              ("kalker 1/step NaN", layout.H_KINVH, np.nan, layout.LAYOUT_KALKER),
              ("s warp NaN", layout.H_SWARP, np.nan, layout.LAYOUT_CREEP),
-             ("s warp not monotone", layout.H_SWARP, 4.5, layout.LAYOUT_CREEP)]
+             ("s warp above its bound", layout.H_SWARP, 4.5, layout.LAYOUT_CREEP)]
     for name, word, value, code in edits:
         b = pk.copy()
         if value is None:
