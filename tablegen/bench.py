@@ -30,7 +30,20 @@ which on a machine shared with other jobs also holds the time spent waiting for 
 - ``build_pose``, ``build_creep_point``: the builder's task functions on a small block
   (`tablegen.table.build.pose_task` over a ty line, `creep_task` at one a/b), per pose and per creep
   point, one process;
+- ``creep_lookup_cold``, ``forces_contact_cold``: the same two kernels with the table out of
+  the cache: the queries in chunks of `COLD_CHUNK`, each chunk on the next of several copies
+  of the packed block in turn (``cold_copies``: so many that the parts the kernel reads, the
+  creep block for the lookup and the whole table for the forces, hold together at least twice
+  the host's L3, `host_caches`; 2 where it is unknown; at most `COLD_BYTES_MAX` of copies,
+  ``cold_working_set`` says what they hold): each chunk finds its copy evicted (a dynamics
+  code whose other data fill the cache between calls; where the table alone exceeds the L3,
+  the plain forces figure is out of cache too). A kernel call per chunk adds about a µs per
+  chunk, under 1 ns per query;
 - ``memory``: bytes of the arrays the loaded table keeps (kernel arguments).
+
+The host's caches (``host``: CPU model, L1d / L2 / L3 sizes per instance from Linux sysfs, what
+``lscpu`` reports) are printed with the timings: the speeds depend on whether the L3 holds
+the table.
 
 Times are seconds per operation in the result dict (``BENCH_FIELDS``); the printed table shows
 ns or µs (CPU and wall) and the ratios (CPU).
@@ -39,8 +52,10 @@ ns or µs (CPU and wall) and the ratios (CPU).
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numba
@@ -59,9 +74,10 @@ from lookup.kernels import (
     shear_modulus,
     slot_count,
 )
+from lookup.layout import unpack
 from lookup.similarity import flexibilities, reduced_creepages
 
-__all__ = ["BENCH_FIELDS", "RATIOS", "bench_table", "format_bench"]
+__all__ = ["BENCH_FIELDS", "RATIOS", "bench_table", "format_bench", "host_caches"]
 
 #: Result keys (seconds per operation, except ``memory`` in bytes) and their descriptions.
 BENCH_FIELDS: dict[str, str] = {
@@ -73,6 +89,8 @@ BENCH_FIELDS: dict[str, str] = {
     "forces_pose": "full forces per wheel (forces_kernel, batched)",
     "forces_contact": "full forces per loaded contact (forces_kernel, batched)",
     "forces_contact_trajectory": "same, consecutive poses along a hunting trajectory",
+    "creep_lookup_cold": "creep table lookup per query, table out of the cache",
+    "forces_contact_cold": "full forces per loaded contact, table out of the cache",
     "user_numba_creep": "user @njit loop: similarity + creep_point per contact",
     "user_numba_forces": "user @njit loop: forces_point per wheel",
     "scalar_forces_call": "Table.forces, one Python call at one pose",
@@ -90,7 +108,63 @@ RATIOS: dict[str, tuple[str, str, float | None]] = {
 }
 
 #: Speed targets, seconds per operation.
-TARGETS = {"creep_lookup": 60e-9, "forces_contact": 250e-9, "user_numba_creep": 150e-9}
+TARGETS = {"creep_lookup": 60e-9, "forces_contact": 250e-9, "user_numba_creep": 150e-9,
+           "creep_lookup_cold": 60e-9, "forces_contact_cold": 250e-9}
+#: Queries per kernel call of the out-of-cache figures (each call on the next table copy).
+COLD_CHUNK = 2000
+#: Most bytes the table copies of the out-of-cache figures may take together.
+COLD_BYTES_MAX = 2 * 2**30
+
+_SIZE_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30}
+
+
+def host_caches(root: str | Path = "/sys/devices/system/cpu/cpu0/cache") -> dict[str, int]:
+    """The data and unified caches of CPU 0 from Linux sysfs (``index*/level``, ``type``,
+    ``size``: what ``lscpu`` reads), bytes per instance by name ("L1d", "L2", "L3"); empty
+    where sysfs does not say (another OS)."""
+    out: dict[str, int] = {}
+    for d in sorted(Path(root).glob("index*")):
+        try:
+            level = int((d / "level").read_text())
+            kind = (d / "type").read_text().strip()
+            size = (d / "size").read_text().strip()
+        except (OSError, ValueError):
+            continue
+        m = re.fullmatch(r"(\d+)([KMG]?)", size)
+        if kind == "Instruction" or m is None:
+            continue
+        out[f"L{level}d" if kind == "Data" else f"L{level}"] = int(m[1]) * _SIZE_UNITS[m[2]]
+    return out
+
+
+def _host() -> dict[str, Any]:
+    model = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": model, "caches": host_caches()}
+
+
+def cold_copies(read_bytes: int, table_bytes: int, l3: int | None) -> int:
+    """Copies of a table of ``table_bytes``, of which a kernel reads ``read_bytes``, that
+    together hold at least twice an L3 of ``l3`` bytes in what it reads (2 where the L3 is
+    unknown); the copies at most `COLD_BYTES_MAX` together, and at least 2."""
+    want = 2 if not l3 else -(-2 * l3 // max(read_bytes, 1)) + 1
+    return max(2, min(want, COLD_BYTES_MAX // max(table_bytes, 1)))
+
+
+def _aligned_copy(pk: np.ndarray) -> np.ndarray:
+    """A read-only copy of a packed table on a 64-byte line, as `lookup.layout.pack` makes."""
+    buf = np.empty(pk.size + 8)
+    first = (-buf.ctypes.data % 64) // 8
+    out = buf[first:first + pk.size]
+    out[:] = pk
+    out.setflags(write=False)
+    return out
 
 
 class _Clock:
@@ -307,9 +381,39 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
         "build_creep_point", lambda: creep_task(0.0, *block, table.creep_map, model.creep),
         2, npts)
 
+    host = _host()
+    l3 = host["caches"].get("L3")
+    creep_bytes = 2 * unpack(args)["F_int16"].size  # what the creep lookup reads
+    n_copy = {"creep_lookup_cold": cold_copies(creep_bytes, args.nbytes, l3),
+              "forces_contact_cold": cold_copies(args.nbytes, args.nbytes, l3)}
+    copies = [args] + [_aligned_copy(args) for _ in range(max(n_copy.values()) - 1)]
+    chunks = [slice(i, min(i + COLD_CHUNK, n)) for i in range(0, n, COLD_CHUNK)]
+
+    def creep_cold():
+        k = n_copy["creep_lookup_cold"]
+        for j, c in enumerate(chunks):
+            creep_kernel(copies[j % k], ab[c], ux[c], uy[c], uphi[c], out[c], flags[c])
+
+    def forces_cold():
+        k = n_copy["forces_contact_cold"]
+        for j, c in enumerate(chunks):
+            forces_kernel(copies[j % k], ty[c], roll[c], yaw[c], xi[c], eta[c], phi[c], mu[c],
+                          load[c], False, False, False, fo[c], res[c], valid[c], outside[c],
+                          cflags[c])
+
+    sec["creep_lookup_cold"] = clock.best("creep_lookup_cold", creep_cold, repeat, n)
+    t_cold = clock.best("forces_contact_cold", forces_cold, repeat, n)
+    sec["forces_contact_cold"] = t_cold * n / loaded
+    clock.wall["forces_contact_cold"] *= n / loaded
+
+    copies.clear()  # the copies can be 2 GiB: free them before returning
     ratios = {name: sec[a] / sec[b] for name, (a, b, _) in RATIOS.items()}
     return {
         "table": str(table.path),
+        "host": host,
+        "cold_copies": n_copy,
+        "cold_working_set": {"creep_lookup_cold": n_copy["creep_lookup_cold"] * creep_bytes,
+                             "forces_contact_cold": n_copy["forces_contact_cold"] * args.nbytes},
         "n": n,
         "threads": threads,
         "seconds": sec,
@@ -334,8 +438,16 @@ def _fmt_time(t: float) -> str:
 
 def format_bench(result: dict[str, Any]) -> str:
     """The printed benchmark table."""
+    caches = result["host"]["caches"]
+    sizes = ", ".join(f"{k} {v / 2**20:g} MiB" if v >= 2**20 else f"{k} {v / 2**10:g} KiB"
+                      for k, v in caches.items()) or "caches unknown"
     lines = [f"bench of {result['table']} ({result['n']} random queries, best of repeats, "
              f"kernels on 1 thread; {result['wall_seconds']:.1f} s)",
+             f"host: {result['host']['cpu']}; {sizes} (per instance); out of cache: the lookup "
+             f"on {result['cold_copies']['creep_lookup_cold']} copies of the table in turn "
+             f"(creep blocks {result['cold_working_set']['creep_lookup_cold'] / 2**20:.0f} MiB), "
+             f"the forces on {result['cold_copies']['forces_contact_cold']} "
+             f"({result['cold_working_set']['forces_contact_cold'] / 2**20:.0f} MiB)",
              f"  {'CPU':>12s}  {'wall':>12s}"]
     for key, text in BENCH_FIELDS.items():
         if key == "memory":
