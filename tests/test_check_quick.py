@@ -49,3 +49,24 @@ def test_check_of_a_quick_table_reports_the_quick_targets(tmp_path, quick_table)
 def test_a_quick_table_gets_the_quick_sample_count(quick_table):
     result = check_table(open_table(quick_table), end_to_end_samples=0, exact_samples=0)
     assert result["creep"]["force"]["n"] == QUICK_SAMPLES
+
+
+def test_check_help_states_the_defaults_it_uses():
+    """The CLI's help hard-codes the check's default sample counts (it must not import the
+    check's numerical modules): they are the constants `check_table` uses."""
+    from click.testing import CliRunner
+
+    from tablegen.check import (
+        DEFAULT_SAMPLES,
+        EXACT_SAMPLES,
+        QUICK_EXACT_SAMPLES,
+        QUICK_SAMPLES,
+        QUICK_SWEEP_POINTS,
+        SWEEP_POINTS,
+    )
+    from tablegen.cli import main
+
+    text = " ".join(CliRunner().invoke(main, ["check", "--help"]).output.split())
+    for a, b in ((DEFAULT_SAMPLES, QUICK_SAMPLES), (EXACT_SAMPLES, QUICK_EXACT_SAMPLES),
+                 (SWEEP_POINTS, QUICK_SWEEP_POINTS)):
+        assert f"[default: {a}, {b} for a --quick table]" in text

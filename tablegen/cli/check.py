@@ -55,7 +55,7 @@ EXIT_GATE_FAILED = 3
                    "(~36 ms each and core; 0: none) [default: 300, 50 for a --quick table]")
 @click.option("--sweep-points", type=click.IntRange(0, 100_000), default=None,
               help="points per pure-creepage sweep (pure xi, eta, spin, eta with spin at a/b "
-                   "0.1-10; 0: none) [default: 80, 20 for a --quick table]")
+                   "0.1-10; 0: none) [default: 400, 20 for a --quick table]")
 @click.option("--at-nodes", is_flag=True,
               help="sample grid nodes instead (self-consistency of the build: pose errors 0)")
 @click.option("--json", "json_path", type=SafePath(path_type=Path), default=None,
