@@ -48,7 +48,7 @@ FORMAT_NAME = "wheelrail-table"
 #: creep map's magnitude exponent and s power, and the split of the s axis (root attributes
 #: creep_magnitude_exponent, creep_s_power, creep_s_split); 8: the s axis's warp about its split
 #: (root attribute creep_s_warp).
-FORMAT_VERSION = 8
+FORMAT_VERSION = 9
 
 #: Root attributes every complete table holds (docs/FORMAT.md §Root attributes).
 REQUIRED_ATTRS: tuple[str, ...] = (
@@ -212,7 +212,8 @@ CREEP_DOMAIN: dict[str, tuple[float, float]] = {
 }
 CREEP_SCALE_ATTR = "creep_scale"
 #: Root attribute: the exponent q of the creep table's spin weight, (a/b)^q above a/b = 1
-#: (sqrt(a/b) below; `lookup.similarity.spin_weight`), in [SPIN_EXPONENT_RANGE].
+#: ((a/b)^(1 - q) below, since format version 9; `lookup.similarity.spin_weight`), in
+#: [SPIN_EXPONENT_RANGE].
 CREEP_SPIN_ATTR = "creep_spin_exponent"
 SPIN_EXPONENT_RANGE = (0.0, 2.0)
 #: Root attributes of the creep map's magnitude axis (`lookup.similarity`): the exponent qm of

@@ -107,7 +107,7 @@ K_C11, K_C22, K_C23 = (KALKER_FIELDS.index(n) for n in ("c11", "c22", "c23"))
 KALKER_RECORD = 4  # words per kalker node: c11, c22, c23, 0
 
 #: Version of the packed layout (header word `H_VERSION`); `lookup.cabi` checks it.
-PACK_VERSION = 13
+PACK_VERSION = 14
 #: Header words (float64 each; counts and offsets are exact integers). The first pose axis
 #: ("ty": `H_NTY`, `H_TY`, `H_INVH_TY`) is the sheared ty_eff = ty + k roll.
 H_VERSION, H_NTY, H_NROLL, H_NYAW, H_NSLOT, H_NFIELD = 0, 1, 2, 3, 4, 5
@@ -127,8 +127,8 @@ H_FMAX = 38  # the largest hypot(fx, fy) of the creep nodes held: the interpolan
 #: [H_TYLO, H_TYHI] (and flagged outside it), then located at ty + k roll on the ty_eff axis
 H_SHEAR, H_TYLO, H_TYHI = 39, 40, 41
 H_BEND = 42  # offset of the yaw bends of the clearance (`yaw_bends`)
-#: the creep table's spin exponent q: its spin weight is sqrt(a/b) max(a/b, 1)^(q - 0.5)
-#: (`lookup.similarity.spin_weight`)
+#: the creep table's spin exponent q: its spin weight is (a/b)^q above a/b = 1, (a/b)^(1 - q)
+#: below (`lookup.similarity.spin_weight`)
 H_SPIN = 43
 H_MBEND = 44  # offset of the yaw bends of the fold margin (`margin_bends`)
 #: the creep map's magnitude exponent qm and s power p (`lookup.similarity`), and the s node j

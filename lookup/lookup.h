@@ -19,7 +19,7 @@
 #define LOOKUP_H
 
 /* packed table (lookup.layout): header words, read with (long)pk[LOOKUP_H_...] */
-#define LOOKUP_PACK_VERSION 13
+#define LOOKUP_PACK_VERSION 14
 #define LOOKUP_HEADER 56
 #define LOOKUP_H_VERSION 0
 #define LOOKUP_H_NSLOT 4

@@ -40,10 +40,11 @@ symmetry ``u -> -u`` (``f -> -f``) and the mirror ``(ux, uy, uphi) -> (ux, -uy, 
 The creep map ``cmap = (c, q, qm, p, sk, beta)`` of a table (root attributes
 ``creep_scale``, ``creep_spin_exponent``, ``creep_magnitude_exponent``, ``creep_s_power``,
 ``creep_s_split``, ``creep_s_warp``) holds the scale ``c > 0``, the spin exponent ``q`` of
-the weight ``k(a/b) = sqrt(a/b)`` for ``a/b <= 1``, ``(a/b)^q`` above, the magnitude's
-exponent ``qm`` (its spin weight is ``(a/b)^qm`` above a/b = 1, so ``r = max(a/b,
-1)^(qm - q)``), the power ``p >= 1`` of the s axis, the s value ``sk`` of its split node (0:
-none) and the strength ``beta`` of its warp there (0: none).
+the weight ``k(a/b) = (a/b)^q`` for ``a/b >= 1``, ``(a/b)^(1 - q)`` below (so that ``k(r) =
+r k(1/r)``; format version 9, sqrt(a/b) below before), the magnitude's exponent ``qm`` (its
+spin weight is ``(a/b)^qm`` above a/b = 1 and sqrt(a/b) below, so ``r = (a/b)^(qm - q)``
+above and ``(a/b)^(q - 1/2)`` below), the power ``p >= 1`` of the s axis, the s value ``sk``
+of its split node (0: none) and the strength ``beta`` of its warp there (0: none).
 
 - FASTSIM tables: q = 0.75, qm = 1, p = 4/3, c = 2.732 (`tablegen.table.grid.CreepGrid`).
   FASTSIM's lateral spin traction has the parabolic bound's shape, so under pure spin its
@@ -69,8 +70,16 @@ Weighting the spin by sqrt(a/b) balances its two traction terms (``-uphi Y`` alo
 uphi X`` along y) for slender ellipses (measured: the interpolation error at a/b = 10-30 drops
 about fourfold), and q = 0.75 moves the spin features of a/b > 1 closer to the same place on
 the sigma axis (4000 random samples of the default FASTSIM grid: p99 0.41 -> 0.31 %, max 2.1
--> 1.8 % of mu N; no change below a/b = 1, where the weight is the same). The weights are
-continuous at a/b = 1, a node of the default ln(a/b) axis. Every limit is a point of this
+-> 1.8 % of mu N; no change below a/b = 1, where the weight was the same). Below a/b = 1 the
+spin share of a FASTSIM table (format 9) is weighted by (a/b)^(1 - q) = (a/b)^0.25 and its
+magnitude still by sqrt(a/b): at a/b < 0.2 the forces bend sharply in sigma where the spin
+takes over from a longitudinal creep (fx from -0.99 to -0.78 mu N between sigma = 0.15 and
+0.25 at a/b = 0.041, s = 0.84, t = 0.1), and the larger weight spreads that over more sigma
+nodes (the default table, `tablegen check`: creep max 0.572 -> 0.475 % of mu N, Mz p99 0.303
+-> 0.262 %, max 2.29 -> 0.72 %, p99 0.219 -> 0.215 %, the sweeps unchanged, end to end p99 on
+3912 contacts 0.273 -> 0.275 %; weighting the magnitude so too doubled the pure-spin sweep's
+error at a/b = 0.3). The weights are continuous at a/b = 1, a node of the default ln(a/b)
+axis. Every limit is a point of this
 compact box: ``s = 1`` is full sliding in the direction given by ``(t, sigma)``, so the
 normalised forces are continuous on the whole box (an axis per creepage, ``u / (|u| + c)``
 each, is not: at two infinite creepages the limit depends on their ratio, which such axes
@@ -152,33 +161,42 @@ SLIDING_MAGNITUDE = 1e12
 
 @numba.njit(cache=True)
 def spin_extra(a_over_b: float, q: float) -> float:
-    """The spin weight's factor beyond sqrt(a/b): (a/b)^(q - 0.5) for a/b > 1, 1 below:
-    continuous at a/b = 1. The default exponents take square roots (q = 0.75: two; q = 0.5:
-    none): +9 ns per creep lookup where an exp and a log cost +19 ns (`tablegen bench`); any
-    other q takes those (the branch goes the same way for every query of a table)."""
-    r = max(a_over_b, 1.0)
+    """The spin weight's factor beyond sqrt(a/b): (a/b)^(q - 0.5) for a/b >= 1, (a/b)^(0.5 -
+    q) below (exp((q - 0.5) |ln(a/b)|)): continuous at a/b = 1. The default exponents take
+    square roots (q = 0.75: two, and a division below a/b = 1; q = 0.5: none): +9 ns per creep
+    lookup where an exp and a log cost +19 ns (`tablegen bench`); any other q takes those (the
+    branch goes the same way for every query of a table)."""
     if q == 0.75:
-        return math.sqrt(math.sqrt(r))
+        e = math.sqrt(math.sqrt(a_over_b))
+        return e if a_over_b >= 1.0 else 1.0 / e
     if q == 0.5:
         return 1.0
-    return math.exp((q - 0.5) * math.log(r))
+    return math.exp((q - 0.5) * abs(math.log(a_over_b)))
 
 
 @numba.njit(cache=True)
 def spin_weight(a_over_b: float, q: float) -> float:
-    """The table's spin weight k(a/b) (module docstring): sqrt(a/b) for a/b <= 1, (a/b)^q
-    above, ``q`` the table's spin exponent."""
+    """The table's spin weight k(a/b) (module docstring): (a/b)^q for a/b >= 1, (a/b)^(1 -
+    q) below, ``q`` the table's spin exponent."""
     return math.sqrt(a_over_b) * spin_extra(a_over_b, q)
 
 
 @numba.njit(cache=True)
 def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
-    """r = max(a/b, 1)^(qm - q): the magnitude's spin weight over the table's (module
-    docstring), 1 when qm = q; two square roots for qm - q = 0.25 (the FASTSIM default), one
-    for 0.5 (q = 0.5, qm = 1: the exact theory's spin turn), else an exp and a log."""
+    """r: the magnitude's spin weight over the table's (module docstring), (a/b)^(qm - q)
+    above a/b = 1 (1 when qm = q; two square roots for qm - q = 0.25, the FASTSIM default, one
+    for 0.5: q = 0.5, qm = 1, the exact theory's spin turn; else an exp and a log), (a/b)^(q -
+    0.5) below (the magnitude weighs the spin by sqrt(a/b) there: 1 for q = 0.5, two square
+    roots for q = 0.75)."""
+    if a_over_b < 1.0:
+        if q == 0.5:
+            return 1.0
+        if q == 0.75:
+            return math.sqrt(math.sqrt(a_over_b))
+        return math.exp((q - 0.5) * math.log(a_over_b))
     if qm == q:
         return 1.0
-    r = max(a_over_b, 1.0)
+    r = a_over_b
     if qm - q == 0.25:
         return math.sqrt(math.sqrt(r))
     if qm - q == 0.5:
@@ -189,10 +207,12 @@ def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
 @numba.njit(cache=True)
 def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float]:
     """(:func:`spin_extra`, :func:`weight_ratio`) at once: for the FASTSIM default (q = 0.75,
-    qm = 1) both are max(a/b, 1)^0.25, two square roots for the pair."""
-    e = spin_extra(a_over_b, q)
+    qm = 1) both are (a/b)^0.25 above a/b = 1 and they are (a/b)^-0.25 and (a/b)^0.25 below,
+    two square roots (and a division) for the pair."""
     if q == 0.75 and qm == 1.0:
-        return e, e
+        z = math.sqrt(math.sqrt(a_over_b))
+        return (z, z) if a_over_b >= 1.0 else (1.0 / z, z)
+    e = spin_extra(a_over_b, q)
     return e, weight_ratio(a_over_b, q, qm)
 
 

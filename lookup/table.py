@@ -272,8 +272,8 @@ class Table:
             raise TableError(f"{where}: creep/F holds non-finite values")
         self.kalker_log_ab, self.kalker_c = _kalker_arrays(arrays, where)
         self.creep_scale = float(self.attrs[fmt.CREEP_SCALE_ATTR])
-        #: the exponent q of the creep table's spin weight, (a/b)^q above a/b = 1 (sqrt(a/b)
-        #: below; `lookup.similarity.spin_weight`; root attribute ``creep_spin_exponent``)
+        #: the exponent q of the creep table's spin weight, (a/b)^q above a/b = 1 ((a/b)^(1 -
+        #: q) below; `lookup.similarity.spin_weight`; root attribute ``creep_spin_exponent``)
         self.creep_spin_exponent = float(self.attrs[fmt.CREEP_SPIN_ATTR])
         #: the creep map's magnitude exponent qm and s power p (`lookup.similarity`), and the
         #: s node at which the creep block splits its s axis (0: none)

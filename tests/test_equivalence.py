@@ -313,8 +313,10 @@ def _ref_creep(table, ab, ux, uy, uphi):
     lab = np.log(ab)
     outside = (lab < table.log_ab[0]) | (lab > table.log_ab[-1])
     lab = np.clip(lab, table.log_ab[0], table.log_ab[-1])
-    # the spin weighted at the (clamped) ratio: sqrt(a/b), (a/b)^q above 1 (lookup.similarity)
-    w = uphi * np.exp(np.where(lab > 0, table.creep_spin_exponent, 0.5) * lab)
+    # the spin weighted at the (clamped) ratio: (a/b)^q above 1, (a/b)^(1 - q) below
+    # (lookup.similarity)
+    q = table.creep_spin_exponent
+    w = uphi * np.exp(np.where(lab > 0, q, 1.0 - q) * lab)
     inf = np.isinf(ux) | np.isinf(uy) | np.isinf(w)
     ux, uy, w = (np.where(inf, np.where(np.isinf(v), np.sign(v), 0.0), v) for v in (ux, uy, w))
     sx = np.where(ux < 0, -1.0, 1.0)
@@ -327,9 +329,10 @@ def _ref_creep(table, ab, ux, uy, uphi):
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.where(lin > 0, uy / lin, 0.0)
         sigma = np.where(m > 0, w / m, 0.0)
-        # the magnitude weighs the spin by (a/b)^qm above 1; s = 1 - (c/(M + c))^(1/p)
-        M = lin + np.abs(w) * np.exp(np.maximum(lab, 0.0) * (table.creep_magnitude_exponent
-                                                              - table.creep_spin_exponent))
+        # the magnitude weighs the spin by (a/b)^qm above 1, sqrt(a/b) below; s = 1 - (c/(M +
+        # c))^(1/p)
+        M = lin + np.abs(w) * np.exp(lab * np.where(lab > 0, table.creep_magnitude_exponent - q,
+                                                    q - 0.5))
         c = table.creep_scale
         s = np.where(inf, 1.0, 1.0 - (c / (M + c)) ** (1.0 / table.creep_s_power))
         if table.creep_s_warp > 0:  # warped about the split: a bump less its chords

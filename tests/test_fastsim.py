@@ -278,16 +278,21 @@ def test_creep_coordinates_round_trip_and_folding() -> None:
                                                                                 u[1] * sx)
         ex = (c, 0.5, 0.5, 1.0, 0.0, 0.0)
         assert creep_coordinates(c, 0.0, 0.0, 4.0, ex)[0] == 0.5  # M = c is mid-axis (p = 1)
-        # spin is weighted by sqrt(a/b) up to a/b = 1 and by (a/b)^q above: uphi = 1 at
-        # a/b = 4 counts as 2 with q = 0.5 and as 4^0.75 = 2.83 with q = 0.75, at a/b = 1/4 as
-        # 1/2 whatever q
+        # spin is weighted by (a/b)^(1 - q) up to a/b = 1 and by (a/b)^q above: uphi = 1 at
+        # a/b = 4 counts as 2 with q = 0.5 and as 4^0.75 = 2.83 with q = 0.75; uphi = 2 at
+        # a/b = 1/4 as 1 with q = 0.5 and as 2 (1/4)^0.25 = sqrt(2) with q = 0.75
         assert creep_coordinates(1.0, 1.0, 1.0, 4.0, ex)[2] == 0.5
         fs = (c, 0.75, 1.0, 4 / 3, 0.4, 2.0)
         assert creep_coordinates(1.0, 1.0, 1.0, 4.0, fs)[2] == pytest.approx(
             4**0.75 / (2 + 4**0.75), rel=1e-15)
-        for cm in (ex, fs):
-            assert creep_coordinates(1.0, 1.0, 2.0, 0.25, cm)[2] == pytest.approx(1 / 3,
-                                                                                 rel=1e-15)
+        assert creep_coordinates(1.0, 1.0, 2.0, 0.25, ex)[2] == pytest.approx(1 / 3, rel=1e-15)
+        assert creep_coordinates(1.0, 1.0, 2.0, 0.25, fs)[2] == pytest.approx(
+            math.sqrt(2) / (2 + math.sqrt(2)), rel=1e-15)
+        # below a/b = 1 the magnitude weighs the spin by sqrt(a/b) whatever q: ux = 1 and
+        # uphi = 2 at a/b = 1/4 make M = 2 (p = 1: s = 2/(2 + c))
+        for q in (0.5, 0.75, 1.0):
+            assert creep_coordinates(1.0, 0.0, 2.0, 0.25, (c, q, 1.0, 1.0, 0.0, 0.0))[0] == \
+                pytest.approx(2 / (2 + c), rel=1e-15)
         # the magnitude of the s axis weighs the spin by (a/b)^qm: at a/b = 16, qm = 1,
         # ux = 1 and uphi = 1/16 make M = 2 (p = 1: s = 2/(2 + c))
         assert creep_coordinates(1.0, 0.0, 1 / 16, 16.0, (c, 0.75, 1.0, 1.0, 0.0, 0.0))[0] == \
@@ -402,13 +407,13 @@ def test_fastsim_spin_kink_is_where_the_default_grid_splits() -> None:
 
 
 def test_spin_weight_is_continuous_at_a_over_b_one() -> None:
-    """The spin weight is sqrt(a/b) up to a/b = 1 and (a/b)^q above: equal to 1 at a/b = 1
-    from both sides (to rounding), its log-slope 0.5 below and q above."""
+    """The spin weight is (a/b)^(1 - q) up to a/b = 1 and (a/b)^q above: equal to 1 at a/b = 1
+    from both sides (to rounding), its log-slope 1 - q below and q above."""
     for q in (0.5, 0.75, 1.0):
         assert spin_weight(1.0, q) == 1.0
         lo, hi = spin_weight(1.0 - 1e-12, q), spin_weight(1.0 + 1e-12, q)
         assert abs(lo - 1.0) < 1e-12 and abs(hi - 1.0) < 2e-12
-        for x, slope in ((0.1, 0.5), (0.5, 0.5), (2.0, q), (20.0, q)):
+        for x, slope in ((0.1, 1.0 - q), (0.5, 1.0 - q), (2.0, q), (20.0, q)):
             h = 1e-6
             d = (math.log(spin_weight(x * math.exp(h), q)) -
                  math.log(spin_weight(x * math.exp(-h), q))) / (2 * h)
@@ -416,11 +421,13 @@ def test_spin_weight_is_continuous_at_a_over_b_one() -> None:
 
 
 def test_weight_ratio_fast_paths_are_the_power() -> None:
-    """weight_ratio = max(a/b, 1)^(qm - q): its square-root paths (qm - q = 0.25, 0.5) and
-    map_factors' shared pair equal the power; 1 below a/b = 1 and for qm = q."""
+    """weight_ratio = (a/b)^(qm - q) above a/b = 1, (a/b)^(q - 1/2) below (the magnitude
+    weighs the spin by sqrt(a/b) there): its square-root paths (qm - q = 0.25, 0.5; q = 0.75
+    below) and map_factors' shared pair equal the power; 1 for qm = q above and q = 0.5
+    below."""
     for ab in (0.03, 0.5, 1.0, 2.0, 7.3, 30.0):
         for q, qm in ((0.75, 1.0), (0.5, 1.0), (0.5, 0.5), (0.6, 1.3), (0.75, 0.75)):
-            want = max(ab, 1.0) ** (qm - q)
+            want = ab ** (qm - q) if ab >= 1.0 else ab ** (q - 0.5)
             assert weight_ratio(ab, q, qm) == pytest.approx(want, rel=1e-14)
             e, r = map_factors(ab, q, qm)
             assert e == spin_extra(ab, q) and r == weight_ratio(ab, q, qm)

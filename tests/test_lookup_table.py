@@ -125,9 +125,12 @@ def fold(ux, uy, uphi, ab):
     sx = np.where(ux < 0, -1.0, 1.0)
     ux, uy, uphi = ux * sx, uy * sx, uphi * sx
     sy = np.where(uy < 0, -1.0, 1.0)
-    uy, uphi = uy * sy, uphi * sy * ab ** np.where(ab > 1, SPIN_EXPONENT, 0.5)
+    # the spin weighted by (a/b)^q above a/b = 1, (a/b)^(1 - q) below (format version 9); the
+    # magnitude's by (a/b)^qm above, sqrt(a/b) below
+    uy, uphi = uy * sy, uphi * sy * ab ** np.where(ab > 1, SPIN_EXPONENT, 1.0 - SPIN_EXPONENT)
     m = ux + uy + np.abs(uphi)
-    M = ux + uy + np.abs(uphi) * np.maximum(ab, 1.0) ** (MAGNITUDE_EXPONENT - SPIN_EXPONENT)
+    M = ux + uy + np.abs(uphi) * ab ** np.where(ab > 1, MAGNITUDE_EXPONENT - SPIN_EXPONENT,
+                                                SPIN_EXPONENT - 0.5)
     s = 1.0 - (CREEP_SCALE / (M + CREEP_SCALE)) ** (1.0 / S_POWER)
     sk, w = CS[S_SPLIT], 0.1  # the warp about the split: a bump less its chords
     bump = lambda x: x / (1.0 + (x / w) ** 2)  # noqa: E731
