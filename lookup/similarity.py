@@ -211,7 +211,8 @@ def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float]:
     two square roots (and a division) for the pair."""
     if q == 0.75 and qm == 1.0:
         z = math.sqrt(math.sqrt(a_over_b))
-        return (z, z) if a_over_b >= 1.0 else (1.0 / z, z)
+        iz = 1.0 / z  # both sides computed: a select, not a branch random a/b mispredict
+        return (z if a_over_b >= 1.0 else iz), z
     e = spin_extra(a_over_b, q)
     return e, weight_ratio(a_over_b, q, qm)
 
