@@ -259,9 +259,9 @@ def creep_cell_weighted(pk, hd, lab, a_over_b, ux, uy, w):
     lab, ab, outside = _creep_ratio(pk, hd, lab, a_over_b)
     if outside:
         w *= math.sqrt(ab / a_over_b)
-    e, r = map_factors(ab, hd[_HD_SPIN], hd[_HD_QM])
+    e, r, g = map_factors(ab, hd[_HD_SPIN], hd[_HD_QM])
     s, t, sigma, sign_x, sign_y = weighted_coordinates(ux, uy, w * e, r, hd[_HD_SCALE],
-                                                       hd[_HD_POW], hd[_HD_SK], hd[_HD_WARP])
+                                                       hd[_HD_POW], hd[_HD_SK], hd[_HD_WARP], g)
     p, t0, t1, t2, t3 = _creep_locate(pk, hd, lab, s, t, sigma)
     return p, t0, t1, t2, t3, sign_x, sign_y, outside
 

@@ -205,16 +205,18 @@ def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
 
 
 @numba.njit(cache=True)
-def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float]:
-    """(:func:`spin_extra`, :func:`weight_ratio`) at once: for the FASTSIM default (q = 0.75,
-    qm = 1) both are (a/b)^0.25 above a/b = 1 and they are (a/b)^-0.25 and (a/b)^0.25 below,
-    two square roots (and a division) for the pair."""
+def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float, float]:
+    """``(e, r, g)`` for :func:`weighted_coordinates`: the spin share weighs the spin by
+    ``e / g`` (:func:`spin_extra`) and the magnitude by ``e r`` (:func:`spin_extra` times
+    :func:`weight_ratio`). In general ``(spin_extra, weight_ratio, 1)``; for the FASTSIM
+    default (q = 0.75, qm = 1) ``(z, z, 1)`` above a/b = 1 and ``(1, 1, z)`` below, z =
+    (a/b)^0.25: two square roots and no division (1/z on the way to the cell cost 15-30 ns
+    per creep lookup, measured)."""
     if q == 0.75 and qm == 1.0:
         z = math.sqrt(math.sqrt(a_over_b))
-        iz = 1.0 / z  # both sides computed: a select, not a branch random a/b mispredict
-        return (z if a_over_b >= 1.0 else iz), z
-    e = spin_extra(a_over_b, q)
-    return e, weight_ratio(a_over_b, q, qm)
+        above = a_over_b >= 1.0
+        return (z if above else 1.0), (z if above else 1.0), (1.0 if above else z)
+    return spin_extra(a_over_b, q), weight_ratio(a_over_b, q, qm), 1.0
 
 
 @numba.njit(cache=True)
@@ -345,17 +347,21 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, cmap):
     Finite components whose sum overflows give ``s = 1`` with their own ratios.
     """
     c, q, qm, p, sk, beta = cmap
-    e, r = map_factors(a_over_b, q, qm)
-    return weighted_coordinates(ux, uy, uphi * (math.sqrt(a_over_b) * e), r, c, p, sk, beta)
+    e, r, g = map_factors(a_over_b, q, qm)
+    return weighted_coordinates(ux, uy, uphi * (math.sqrt(a_over_b) * e), r, c, p, sk, beta,
+                                g)
 
 
 @numba.njit(cache=True)
 def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: float,
-                         sk: float, beta: float):
+                         sk: float, beta: float, g: float = 1.0):
     """:func:`creep_coordinates` of reduced creepages whose spin is already weighted,
-    ``w = uphi k(a/b)`` (the weight is positive, so it commutes with the folding), with the
-    magnitude's weight ratio ``r`` (:func:`weight_ratio`), scale ``c``, power ``p`` and the
-    s warp about the split ``sk`` of strength ``beta`` (:func:`split_warp`)."""
+    ``w = uphi k(a/b) g`` (the weight is positive, so it commutes with the folding), with the
+    magnitude's weight ratio ``r`` (M = ux + uy + |w| r), scale ``c``, power ``p``, the s
+    warp about the split ``sk`` of strength ``beta`` (:func:`split_warp`) and ``g`` > 0 on
+    the linear part of the spin share's denominator: sigma = w / (g (ux + uy) + |w|), which
+    is w/g over (ux + uy + |w|/g) without dividing by g (:func:`map_factors`). Infinite
+    components enter the ratios with weight 1 each, whatever g."""
     if math.isinf(ux) or math.isinf(uy) or math.isinf(w):
         ux = math.copysign(1.0, ux) if math.isinf(ux) else 0.0
         uy = math.copysign(1.0, uy) if math.isinf(uy) else 0.0
@@ -378,7 +384,8 @@ def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: 
         m = lin + abs(w)
         infinite = True
     t = uy / lin if lin > 0.0 else 0.0
-    sigma = w / m if m > 0.0 else 0.0
+    den = m if infinite else lin * g + abs(w)
+    sigma = w / den if m > 0.0 else 0.0
     s = 1.0 if infinite else split_warp(magnitude_axis(lin + abs(w) * r, c, p), sk, beta)
     return s, t, sigma, sign_x, sign_y
 

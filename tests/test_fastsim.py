@@ -423,14 +423,15 @@ def test_spin_weight_is_continuous_at_a_over_b_one() -> None:
 def test_weight_ratio_fast_paths_are_the_power() -> None:
     """weight_ratio = (a/b)^(qm - q) above a/b = 1, (a/b)^(q - 1/2) below (the magnitude
     weighs the spin by sqrt(a/b) there): its square-root paths (qm - q = 0.25, 0.5; q = 0.75
-    below) and map_factors' shared pair equal the power; 1 for qm = q above and q = 0.5
+    below) and map_factors' factors give the same weights; 1 for qm = q above and q = 0.5
     below."""
     for ab in (0.03, 0.5, 1.0, 2.0, 7.3, 30.0):
         for q, qm in ((0.75, 1.0), (0.5, 1.0), (0.5, 0.5), (0.6, 1.3), (0.75, 0.75)):
             want = ab ** (qm - q) if ab >= 1.0 else ab ** (q - 0.5)
             assert weight_ratio(ab, q, qm) == pytest.approx(want, rel=1e-14)
-            e, r = map_factors(ab, q, qm)
-            assert e == spin_extra(ab, q) and r == weight_ratio(ab, q, qm)
+            e, r, g = map_factors(ab, q, qm)  # the shares' weight e/g, the magnitude's e r
+            assert e / g == pytest.approx(spin_extra(ab, q), rel=1e-15)
+            assert e * r == pytest.approx(spin_extra(ab, q) * weight_ratio(ab, q, qm), rel=1e-15)
 
 
 @pytest.mark.parametrize(
