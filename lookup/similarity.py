@@ -196,12 +196,11 @@ def weight_ratio(a_over_b: float, q: float, qm: float) -> float:
         return math.exp((q - 0.5) * math.log(a_over_b))
     if qm == q:
         return 1.0
-    r = a_over_b
     if qm - q == 0.25:
-        return math.sqrt(math.sqrt(r))
+        return math.sqrt(math.sqrt(a_over_b))
     if qm - q == 0.5:
-        return math.sqrt(r)
-    return math.exp((qm - q) * math.log(r))
+        return math.sqrt(a_over_b)
+    return math.exp((qm - q) * math.log(a_over_b))
 
 
 @numba.njit(cache=True)
@@ -210,8 +209,7 @@ def map_factors(a_over_b: float, q: float, qm: float) -> tuple[float, float, flo
     ``e / g`` (:func:`spin_extra`) and the magnitude by ``e r`` (:func:`spin_extra` times
     :func:`weight_ratio`). In general ``(spin_extra, weight_ratio, 1)``; for the FASTSIM
     default (q = 0.75, qm = 1) ``(z, z, 1)`` above a/b = 1 and ``(1, 1, z)`` below, z =
-    (a/b)^0.25: two square roots and no division (1/z on the way to the cell cost 15-30 ns
-    per creep lookup, measured)."""
+    (a/b)^0.25: two square roots and no division on the way to the cell."""
     if q == 0.75 and qm == 1.0:
         z = math.sqrt(math.sqrt(a_over_b))
         above = a_over_b >= 1.0
@@ -354,7 +352,7 @@ def creep_coordinates(ux: float, uy: float, uphi: float, a_over_b: float, cmap):
 
 @numba.njit(cache=True)
 def weighted_coordinates(ux: float, uy: float, w: float, r: float, c: float, p: float,
-                         sk: float, beta: float, g: float = 1.0):
+                         sk: float, beta: float, g: float):
     """:func:`creep_coordinates` of reduced creepages whose spin is already weighted,
     ``w = uphi k(a/b) g`` (the weight is positive, so it commutes with the folding), with the
     magnitude's weight ratio ``r`` (M = ux + uy + |w| r), scale ``c``, power ``p``, the s

@@ -383,7 +383,7 @@ def bench_table(table: Table, n: int = 200_000, repeat: int = 5, seed: int = 0,
 
     host = _host()
     l3 = host["caches"].get("L3")
-    creep_bytes = 2 * unpack(args)["F_int16"].size  # what the creep lookup reads
+    creep_bytes = unpack(args)["F_int16"].nbytes  # what the creep lookup reads
     n_copy = {"creep_lookup_cold": cold_copies(creep_bytes, args.nbytes, l3),
               "forces_contact_cold": cold_copies(args.nbytes, args.nbytes, l3)}
     copies = [args] + [_aligned_copy(args) for _ in range(max(n_copy.values()) - 1)]
